@@ -1,0 +1,121 @@
+//! `ins-publisher`: fans the estimator's navigation solution out to local consumers (pose
+//! service, latest-value store) and writes it as NMEA 0183 to a serial port or pseudo-terminal.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::Parser;
+use ins_config::{Config, Iceoryx2Config};
+use ins_publisher::fanout::{FanoutSettings, run};
+use ins_publisher::ipc::{create_node, iceoryx2_config};
+use ins_publisher::nmea_out::{DEFAULT_DEAD_RECKONING_AFTER_S, NmeaOptions};
+use ins_publisher::nmea_sink::NmeaSink;
+use ins_publisher::pose::{
+    DEFAULT_CONSUMER_BUFFER, DEFAULT_MAX_CONSUMERS, DEFAULT_POSE_SERVICE, MIN_MAX_CONSUMERS,
+    PoseLimits,
+};
+use ins_publisher::store::DEFAULT_STORE_SERVICE;
+
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Installation configuration (TOML): iceoryx2 settings, service names, board period.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// iceoryx2 `global.prefix`, overriding the configuration's.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Pose service to create.
+    #[arg(long, default_value = DEFAULT_POSE_SERVICE)]
+    pose_service: String,
+    /// Latest-value store (blackboard) to create.
+    #[arg(long, default_value = DEFAULT_STORE_SERVICE)]
+    store_service: String,
+    /// Consumers the pose service has room for (at least 32).
+    #[arg(long, default_value_t = DEFAULT_MAX_CONSUMERS as u16, value_parser = clap::value_parser!(u16).range(MIN_MAX_CONSUMERS as i64..))]
+    max_consumers: u16,
+    /// Poses each consumer's queue holds before it loses the oldest.
+    #[arg(long, default_value_t = DEFAULT_CONSUMER_BUFFER as u16, value_parser = clap::value_parser!(u16).range(1..))]
+    consumer_buffer: u16,
+    /// Mark the pose stale after this long without a solution, ms (default: 50 board sample
+    /// periods from the configuration, at least 50 ms; 500 ms without one).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
+    stale_ms: Option<u64>,
+    /// Serial port or pseudo-terminal for the NMEA output (GGA, RMC, VTG, HDT).
+    #[arg(long)]
+    nmea_port: Option<String>,
+    /// Baud rate of the NMEA port.
+    #[arg(long, default_value_t = 115_200)]
+    nmea_baud: u32,
+    /// NMEA epochs per second at most (0: one per solution).
+    #[arg(long, default_value_t = 1.0)]
+    nmea_rate_hz: f64,
+    /// Call the fix dead reckoning once the last GNSS update is this old, s.
+    #[arg(long, default_value_t = DEFAULT_DEAD_RECKONING_AFTER_S)]
+    dr_after_s: f64,
+}
+
+fn main() -> ExitCode {
+    tracing_subscriber::fmt()
+        .with_writer(std::io::stderr)
+        .with_env_filter(
+            tracing_subscriber::EnvFilter::try_from_default_env()
+                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
+        )
+        .init();
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    match start(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ins-publisher: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn start(args: &Args) -> anyhow::Result<()> {
+    let config = args
+        .config
+        .as_ref()
+        .map(Config::load)
+        .transpose()
+        .context("configuration")?;
+    let default_ipc = Iceoryx2Config::default();
+    let ipc = config.as_ref().map_or(&default_ipc, Config::iceoryx2);
+    let iox_config = iceoryx2_config(ipc, args.prefix.as_deref())?;
+    let stale_timeout_ns = match args.stale_ms {
+        Some(ms) => ms.saturating_mul(1_000_000),
+        None => FanoutSettings::stale_timeout_for_period_us(
+            config.as_ref().map(|c| c.board().period_us),
+        ),
+    };
+    let settings = FanoutSettings {
+        nav_service: ipc.services.nav_solution.clone(),
+        estimator_health_service: ipc.services.estimator_health.clone(),
+        pose_service: args.pose_service.clone(),
+        store_service: args.store_service.clone(),
+        limits: PoseLimits {
+            max_consumers: usize::from(args.max_consumers),
+            consumer_buffer: usize::from(args.consumer_buffer),
+        },
+        stale_timeout_ns,
+        nmea_rate_hz: (args.nmea_rate_hz != 0.0).then_some(args.nmea_rate_hz),
+    };
+    if !(args.dr_after_s.is_finite() && args.dr_after_s >= 0.0) {
+        anyhow::bail!("--dr-after-s must be a number of seconds >= 0");
+    }
+    let nmea = args
+        .nmea_port
+        .as_deref()
+        .map(|path| {
+            let options = NmeaOptions {
+                dead_reckoning_after_s: args.dr_after_s,
+            };
+            NmeaSink::open(path, args.nmea_baud, options)
+        })
+        .transpose()?;
+    let node = create_node(&iox_config, "ins-publisher")?;
+    run(&node, &settings, nmea)?;
+    Ok(())
+}

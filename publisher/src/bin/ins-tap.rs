@@ -1,0 +1,171 @@
+//! `ins-tap`: prints the live pose as a table, JSON lines or CSV, with its age, the rate and
+//! the missed counts.
+
+use core::time::Duration;
+use std::io::Write;
+use std::path::PathBuf;
+use std::process::ExitCode;
+
+use anyhow::Context;
+use clap::{Parser, ValueEnum};
+use ins_config::{Config, Iceoryx2Config};
+use ins_publisher::client::{ClientOptions, PoseClient};
+use ins_publisher::ipc::{Input, create_node, iceoryx2_config, service_name};
+use ins_publisher::pose::{CONSUMER_MAX_BORROWED, DEFAULT_POSE_SERVICE};
+use ins_publisher::store::DEFAULT_STORE_SERVICE;
+use ins_publisher::tap::{RateMeter, TapFormat, TapRow, format_row, header};
+use ins_publisher::time::monotonic_now_ns;
+
+#[derive(Debug, Clone, Copy, ValueEnum)]
+enum Format {
+    Table,
+    Json,
+    Csv,
+}
+
+#[derive(Debug, Parser)]
+#[command(version, about)]
+struct Args {
+    /// Installation configuration (TOML), for its iceoryx2 settings.
+    #[arg(long)]
+    config: Option<PathBuf>,
+    /// iceoryx2 `global.prefix`, overriding the configuration's.
+    #[arg(long)]
+    prefix: Option<String>,
+    /// Pose service to read.
+    #[arg(long, default_value = DEFAULT_POSE_SERVICE)]
+    pose_service: String,
+    /// Latest-value store of the publisher.
+    #[arg(long, default_value = DEFAULT_STORE_SERVICE)]
+    store_service: String,
+    /// Output format.
+    #[arg(long, value_enum, default_value_t = Format::Table)]
+    format: Format,
+    /// Poses per second to print at most (decimated in the client).
+    #[arg(long)]
+    rate_hz: Option<f64>,
+    /// Exit after printing this many poses.
+    #[arg(long)]
+    count: Option<u64>,
+    /// Exit with an error if no pose comes for this long, s.
+    #[arg(long)]
+    timeout_s: Option<f64>,
+    /// Diagnostics: take this many poses (at most 4) and hold them without ever releasing
+    /// or reading more, printing `holding N` once held: a consumer that keeps its samples,
+    /// to show that it holds nobody back.
+    #[arg(long, value_parser = clap::value_parser!(u8).range(1..=4))]
+    hold: Option<u8>,
+}
+
+fn main() -> ExitCode {
+    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    match run(&Args::parse()) {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("ins-tap: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}
+
+fn iceoryx2(args: &Args) -> anyhow::Result<iceoryx2::config::Config> {
+    let config = args
+        .config
+        .as_ref()
+        .map(Config::load)
+        .transpose()
+        .context("configuration")?;
+    let default_ipc = Iceoryx2Config::default();
+    let ipc = config.as_ref().map_or(&default_ipc, Config::iceoryx2);
+    Ok(iceoryx2_config(ipc, args.prefix.as_deref())?)
+}
+
+fn run(args: &Args) -> anyhow::Result<()> {
+    let config = iceoryx2(args)?;
+    if let Some(n) = args.hold {
+        return hold(&config, args, usize::from(n));
+    }
+    let options = ClientOptions {
+        pose_service: args.pose_service.clone(),
+        store_service: args.store_service.clone(),
+        rate_hz: args.rate_hz,
+        node_name: "ins-tap".to_owned(),
+        ..ClientOptions::default()
+    };
+    let timeout = match args.timeout_s {
+        Some(s) if s.is_finite() && s > 0.0 => Some(Duration::from_secs_f64(s)),
+        Some(_) => anyhow::bail!("--timeout-s must be a positive number of seconds"),
+        None => None,
+    };
+    let format = match args.format {
+        Format::Table => TapFormat::Table,
+        Format::Json => TapFormat::Json,
+        Format::Csv => TapFormat::Csv,
+    };
+    let mut client = PoseClient::connect(&config, &options)?;
+    let mut rate = RateMeter::default();
+    let mut stdout = std::io::stdout().lock();
+    let mut printed = 0_u64;
+    while args.count.is_none_or(|n| printed < n) {
+        if client.termination_requested() {
+            break;
+        }
+        let Some(pose) = client.next(timeout.unwrap_or(Duration::from_secs(1)))? else {
+            if let Some(t) = timeout {
+                anyhow::bail!("no pose for {:.1} s", t.as_secs_f64());
+            }
+            continue;
+        };
+        let row = TapRow::new(
+            &pose,
+            monotonic_now_ns(),
+            rate.update(pose.header.host_time_ns),
+            client.stats(),
+        );
+        if let Some(h) = header(format, printed) {
+            writeln!(stdout, "{h}")?;
+        }
+        writeln!(stdout, "{}", format_row(format, &row))?;
+        // Flushed per row: a pipe reader (a test, `jq`) sees each pose as it comes.
+        stdout.flush()?;
+        printed += 1;
+    }
+    Ok(())
+}
+
+/// `--hold`: borrows `n` poses and keeps them until SIGINT/SIGTERM or SIGKILL.
+fn hold(config: &iceoryx2::config::Config, args: &Args, n: usize) -> anyhow::Result<()> {
+    let n = n.min(CONSUMER_MAX_BORROWED);
+    let node = create_node(config, "ins-tap-hold")?;
+    let name = service_name(&args.pose_service)?;
+    let service = node
+        .service_builder(&name)
+        .publish_subscribe::<ins_messages::NavSolution>()
+        .open()
+        .map_err(|e| anyhow::anyhow!("open {}: {e:?}", args.pose_service))?;
+    let subscriber = service
+        .subscriber_builder()
+        .create()
+        .map_err(|e| anyhow::anyhow!("subscribe: {e:?}"))?;
+    // The same service's events, to wait instead of polling.
+    let events: Input<ins_messages::NavSolution> = Input::open(&node, &args.pose_service, 1)?;
+    let mut held = Vec::with_capacity(n);
+    let mut stdout = std::io::stdout().lock();
+    writeln!(stdout, "connected")?;
+    stdout.flush()?;
+    while held.len() < n {
+        match subscriber.receive() {
+            Ok(Some(sample)) => held.push(sample),
+            Ok(None) => events.wait(Duration::from_secs(1))?,
+            Err(e) => anyhow::bail!("receive: {e:?}"),
+        }
+        if node.wait(Duration::ZERO).is_err() {
+            return Ok(());
+        }
+    }
+    writeln!(stdout, "holding {}", held.len())?;
+    stdout.flush()?;
+    while node.wait(Duration::from_secs(1)).is_ok() {}
+    drop(held);
+    Ok(())
+}

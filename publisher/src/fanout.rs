@@ -1,0 +1,319 @@
+//! The publisher process's loop: woken by the estimator's events (and a timeout tick) through
+//! a WaitSet, it republishes each navigation solution on the pose service, keeps the store up
+//! to date, marks the pose stale when the estimator stops, feeds the NMEA output, and cleans up
+//! after crashed consumers.
+
+use core::time::Duration;
+use std::sync::atomic::Ordering;
+
+use iceoryx2::prelude::*;
+use iceoryx2::waitset::WaitSetRunResult;
+use ins_messages::{EstimatorHealth, NavSolution};
+use thiserror::Error;
+
+use crate::ipc::{Input, IpcError};
+use crate::nmea_sink::NmeaSink;
+use crate::pose::{POSE_STATUS_STALE, PoseLimits, PoseOutput};
+use crate::sampling::{RateDecimator, SeqTracker};
+use crate::staleness::{StalenessMonitor, Transition};
+use crate::store::{
+    Calibration, PUBLISHER_STATUS_NAV_CONNECTED, PUBLISHER_STATUS_NAV_SEEN,
+    PUBLISHER_STATUS_NMEA_ENABLED, PUBLISHER_STATUS_STALE, PublisherHealth, StoreWriter,
+};
+use crate::time::monotonic_now_ns;
+
+/// Default staleness timeout without a configuration file, ns.
+pub const DEFAULT_STALE_TIMEOUT_NS: u64 = 500_000_000;
+
+/// With a configuration, the pose goes stale after this many board sample periods without a
+/// solution.
+pub const STALE_PERIODS: u64 = 50;
+
+/// Shortest staleness timeout derived from the board period, ns: below it, scheduling jitter
+/// on a loaded host would call a running estimator stopped.
+pub const MIN_STALE_TIMEOUT_NS: u64 = 50_000_000;
+
+/// How often dead iceoryx2 nodes (crashed consumers) are looked for.
+const CLEANUP_INTERVAL_NS: u64 = 1_000_000_000;
+
+/// Samples the publisher's subscriber to the estimator queues at most.
+const NAV_BUFFER: usize = 16;
+
+/// What the publisher process reads and writes.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FanoutSettings {
+    /// The estimator's `NavSolution` service (`iceoryx2.services.nav_solution`).
+    pub nav_service: String,
+    /// The estimator's `EstimatorHealth` service (`iceoryx2.services.estimator_health`).
+    pub estimator_health_service: String,
+    /// The pose service this process creates.
+    pub pose_service: String,
+    /// The store (blackboard) this process creates.
+    pub store_service: String,
+    /// Limits of the pose service.
+    pub limits: PoseLimits,
+    /// No solution for longer than this marks the pose stale, host clock, ns.
+    pub stale_timeout_ns: u64,
+    /// NMEA epochs per second at most (`None`: one per solution).
+    pub nmea_rate_hz: Option<f64>,
+}
+
+impl FanoutSettings {
+    /// The staleness timeout for a board sample period (`board.period_us`), or the default
+    /// without one: [`STALE_PERIODS`] periods, at least [`MIN_STALE_TIMEOUT_NS`].
+    pub fn stale_timeout_for_period_us(period_us: Option<u32>) -> u64 {
+        match period_us {
+            Some(p) => (u64::from(p) * 1000 * STALE_PERIODS).max(MIN_STALE_TIMEOUT_NS),
+            None => DEFAULT_STALE_TIMEOUT_NS,
+        }
+    }
+
+    /// The wait's timeout tick: a quarter of the staleness timeout, within 10 ms to 100 ms,
+    /// so staleness is seen within about a quarter of its timeout.
+    pub fn tick(&self) -> Duration {
+        Duration::from_nanos((self.stale_timeout_ns / 4).clamp(10_000_000, 100_000_000))
+    }
+}
+
+/// Why the publisher stopped.
+#[derive(Debug, Error)]
+pub enum FanoutError {
+    /// An iceoryx2 set-up or operation failed.
+    #[error(transparent)]
+    Ipc(#[from] IpcError),
+    /// The NMEA rate is not a positive finite number.
+    #[error("NMEA rate {0} Hz is not a positive number")]
+    NmeaRate(f64),
+}
+
+/// State of the fan-out apart from its inputs (which the WaitSet borrows).
+struct State {
+    pose: PoseOutput,
+    store: StoreWriter,
+    monitor: StalenessMonitor,
+    nav_seq: SeqTracker,
+    health: PublisherHealth,
+    last_pose: Option<NavSolution>,
+    nmea: Option<NmeaSink>,
+    nmea_rate: RateDecimator,
+    next_cleanup_ns: u64,
+}
+
+impl State {
+    fn on_nav(&mut self, nav: &NavSolution, now_ns: u64) -> Result<(), IpcError> {
+        let step = self.nav_seq.observe(nav.header.seq);
+        self.health.nav_missed = self.health.nav_missed.saturating_add(step.missed);
+        self.health.nav_received += 1;
+        self.health.last_receive_host_time_ns = now_ns;
+        self.health.last_pose_host_time_ns = nav.header.host_time_ns;
+        if self.monitor.on_solution(now_ns) == Transition::Recovered {
+            tracing::info!("navigation solution back: pose fresh again");
+        }
+        self.pose.publish(nav, 0, now_ns)?;
+        self.last_pose = Some(*nav);
+        self.store.set_calibration(Calibration::from_nav(nav));
+        if let Some(nmea) = &self.nmea {
+            if self.nmea_rate.accept(nav.header.host_time_ns) {
+                nmea.offer(nav, false);
+            }
+        }
+        Ok(())
+    }
+
+    /// Staleness, connections, cleanup and the store: on every wake-up, cheap when nothing is due.
+    fn housekeeping(&mut self, node: &Node<ipc::Service>, now_ns: u64) -> Result<(), IpcError> {
+        if self.monitor.check(now_ns) == Transition::BecameStale {
+            self.health.stale_transitions += 1;
+            tracing::warn!(
+                timeout_ms = self.monitor.timeout_ns() / 1_000_000,
+                "no navigation solution: pose stale"
+            );
+            if let Some(last) = self.last_pose {
+                self.pose.publish(&last, POSE_STATUS_STALE, now_ns)?;
+                if let Some(nmea) = &self.nmea {
+                    nmea.offer(&last, true);
+                }
+            }
+        }
+        self.pose.update_connections()?;
+        if now_ns >= self.next_cleanup_ns {
+            self.next_cleanup_ns = now_ns.saturating_add(CLEANUP_INTERVAL_NS);
+            let cleanup = node.try_cleanup_dead_nodes();
+            if cleanup.cleanups > 0 {
+                tracing::info!(removed = cleanup.cleanups, "cleaned up after dead nodes");
+            }
+            self.health.dead_node_cleanups += cleanup.cleanups;
+        }
+        Ok(())
+    }
+
+    fn write_health(&mut self, nav_connected: bool, now_ns: u64) {
+        let h = &mut self.health;
+        h.update_host_time_ns = now_ns;
+        h.poses_published = self.pose.published();
+        h.consumers = u32::try_from(self.pose.consumers()).unwrap_or(u32::MAX);
+        let mut status = 0;
+        if self.last_pose.is_some() {
+            status |= PUBLISHER_STATUS_NAV_SEEN;
+        }
+        if self.monitor.is_stale() {
+            status |= PUBLISHER_STATUS_STALE;
+        }
+        if nav_connected {
+            status |= PUBLISHER_STATUS_NAV_CONNECTED;
+        }
+        if let Some(nmea) = &self.nmea {
+            status |= PUBLISHER_STATUS_NMEA_ENABLED;
+            let c = nmea.counters();
+            h.nmea_epochs_written = c.written.load(Ordering::Relaxed);
+            h.nmea_epochs_dropped = c.dropped.load(Ordering::Relaxed);
+            h.nmea_errors = c.errors.load(Ordering::Relaxed);
+        }
+        h.status = status;
+        self.store.set_publisher_health(*h);
+    }
+}
+
+/// Opens an input, or `None` while its owner has not created it.
+fn try_open<T: ins_messages::Message>(
+    node: &Node<ipc::Service>,
+    name: &str,
+) -> Result<Option<Input<T>>, IpcError> {
+    match Input::open(node, name, NAV_BUFFER) {
+        Ok(input) => Ok(Some(input)),
+        Err(IpcError::NoService(_)) => Ok(None),
+        Err(e) => Err(e),
+    }
+}
+
+/// Runs the publisher on `node` until SIGINT or SIGTERM (`Ok`) or a failure.
+pub fn run(
+    node: &Node<ipc::Service>,
+    settings: &FanoutSettings,
+    nmea: Option<NmeaSink>,
+) -> Result<(), FanoutError> {
+    let nmea_rate = match settings.nmea_rate_hz {
+        None => RateDecimator::every(),
+        Some(hz) => RateDecimator::at_rate_hz(hz).ok_or(FanoutError::NmeaRate(hz))?,
+    };
+    let mut state = State {
+        pose: PoseOutput::create(node, &settings.pose_service, settings.limits)?,
+        store: StoreWriter::create(node, &settings.store_service)?,
+        monitor: StalenessMonitor::new(settings.stale_timeout_ns),
+        nav_seq: SeqTracker::new(),
+        health: PublisherHealth::default(),
+        last_pose: None,
+        nmea,
+        nmea_rate,
+        next_cleanup_ns: 0,
+    };
+    tracing::info!(
+        pose = settings.pose_service,
+        store = settings.store_service,
+        nav = settings.nav_service,
+        stale_ms = settings.stale_timeout_ns / 1_000_000,
+        "publisher running"
+    );
+    let mut nav: Option<Input<NavSolution>> = None;
+    let mut health: Option<Input<EstimatorHealth>> = None;
+    loop {
+        if nav.is_none() {
+            nav = try_open(node, &settings.nav_service)?;
+            if nav.is_some() {
+                tracing::info!(service = settings.nav_service, "estimator's service open");
+            }
+        }
+        if health.is_none() {
+            health = try_open(node, &settings.estimator_health_service)?;
+        }
+        let all_open = nav.is_some() && health.is_some();
+        let outcome = wait_loop(
+            node,
+            settings,
+            &mut state,
+            nav.as_ref(),
+            health.as_ref(),
+            all_open,
+        )?;
+        match outcome {
+            // Re-entered to open the inputs that were missing.
+            WaitSetRunResult::StopRequest => {}
+            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
+                tracing::info!("publisher stopping");
+                return Ok(());
+            }
+            WaitSetRunResult::AllEventsHandled => {}
+        }
+    }
+}
+
+/// One WaitSet over the open inputs and the tick. Returns `StopRequest` on a tick while an
+/// input is missing, so that the caller can try to open it.
+fn wait_loop(
+    node: &Node<ipc::Service>,
+    settings: &FanoutSettings,
+    state: &mut State,
+    nav: Option<&Input<NavSolution>>,
+    health: Option<&Input<EstimatorHealth>>,
+    all_open: bool,
+) -> Result<WaitSetRunResult, FanoutError> {
+    let waitset = WaitSetBuilder::new()
+        .create::<ipc::Service>()
+        .map_err(|e| IpcError::iceoryx2("create waitset", e))?;
+    let tick = waitset
+        .attach_interval(settings.tick())
+        .map_err(|e| IpcError::iceoryx2("attach tick", e))?;
+    let nav_guard = nav
+        .map(|n| waitset.attach_notification(n.listener()))
+        .transpose()
+        .map_err(|e| IpcError::iceoryx2("attach navigation listener", e))?;
+    let health_guard = health
+        .map(|h| waitset.attach_notification(h.listener()))
+        .transpose()
+        .map_err(|e| IpcError::iceoryx2("attach health listener", e))?;
+    let mut failure: Option<IpcError> = None;
+    let result = waitset.wait_and_process(|id| {
+        let mut step = || -> Result<CallbackProgression, IpcError> {
+            if let (Some(input), Some(guard)) = (nav, &nav_guard) {
+                if id.has_event_from(guard) {
+                    let mut failed = None;
+                    let drained = input.drain(|n| {
+                        if failed.is_none() {
+                            failed = state.on_nav(n, monotonic_now_ns()).err();
+                        }
+                    })?;
+                    state.health.nav_rejected += drained.rejected;
+                    if let Some(e) = failed {
+                        return Err(e);
+                    }
+                }
+            }
+            if let (Some(input), Some(guard)) = (health, &health_guard) {
+                if id.has_event_from(guard) {
+                    let store = &state.store;
+                    input.drain(|h| store.set_estimator_health(*h))?;
+                }
+            }
+            let now_ns = monotonic_now_ns();
+            state.housekeeping(node, now_ns)?;
+            if id.has_event_from(&tick) {
+                state.write_health(nav.is_some(), now_ns);
+                if !all_open {
+                    return Ok(CallbackProgression::Stop);
+                }
+            }
+            Ok(CallbackProgression::Continue)
+        };
+        match step() {
+            Ok(progression) => progression,
+            Err(e) => {
+                failure = Some(e);
+                CallbackProgression::Stop
+            }
+        }
+    });
+    if let Some(e) = failure {
+        return Err(e.into());
+    }
+    result.map_err(|e| IpcError::iceoryx2("wait", e).into())
+}
