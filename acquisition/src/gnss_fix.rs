@@ -375,12 +375,21 @@ fn sentence_time_ns(sentence: &Sentence) -> Option<u64> {
 
 /// Days from 1970-01-01 to `date` (proleptic Gregorian; H. Hinnant's `days_from_civil`).
 fn days_from_civil(date: Date) -> i64 {
-    let month = i64::from(date.month());
-    let year = i64::from(date.year()) - i64::from(month <= 2);
+    days_from_ymd(
+        i64::from(date.year()),
+        i64::from(date.month()),
+        i64::from(date.day()),
+    )
+}
+
+/// Days from 1970-01-01 to `year`-`month`-`day`, for month 1..=12 and day 1..=31 (a year
+/// within ±10⁶ keeps the arithmetic far from overflow).
+pub(crate) fn days_from_ymd(year: i64, month: i64, day: i64) -> i64 {
+    let year = year - i64::from(month <= 2);
     let era = year.div_euclid(400);
     let year_of_era = year - era * 400;
     let month_from_march = (month + 9) % 12;
-    let day_of_year = (153 * month_from_march + 2) / 5 + i64::from(date.day()) - 1;
+    let day_of_year = (153 * month_from_march + 2) / 5 + day - 1;
     let day_of_era = year_of_era * 365 + year_of_era / 4 - year_of_era / 100 + day_of_year;
     era * 146_097 + day_of_era - 719_468
 }
