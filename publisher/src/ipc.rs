@@ -7,7 +7,7 @@
 
 use core::time::Duration;
 
-use iceoryx2::port::listener::Listener;
+use iceoryx2::port::listener::{Listener, ListenerWaitError};
 use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::EventOpenError;
@@ -217,11 +217,12 @@ impl<T: Message> Input<T> {
         }))
     }
 
-    /// Waits for an event for at most `timeout` (returns early on a signal).
+    /// Waits for an event for at most `timeout`. A signal (SIGCONT after a stop, SIGINT) ends
+    /// the wait early without an error: the caller looks again and checks for termination.
     pub fn wait(&self, timeout: Duration) -> Result<(), IpcError> {
-        self.listener
-            .timed_wait(|_| {}, timeout)
-            .map(|_| ())
-            .map_err(|e| IpcError::iceoryx2("wait", e))
+        match self.listener.timed_wait(|_| {}, timeout) {
+            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Err(e) => Err(IpcError::iceoryx2("wait", e)),
+        }
     }
 }

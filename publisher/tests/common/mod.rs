@@ -1,0 +1,286 @@
+//! Test bed for the publisher's process tests: a test-side estimator (a NavSolution publisher
+//! with its event), child processes with their output read on threads, and the store.
+//! Every test runs on its own iceoryx2 prefix.
+
+#![allow(dead_code, clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+use std::io::{BufRead, BufReader};
+use std::process::{Child, Command, Stdio};
+use std::sync::atomic::{AtomicU32, Ordering};
+use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
+use std::time::Duration;
+
+use iceoryx2::port::notifier::Notifier;
+use iceoryx2::port::publisher::Publisher;
+use iceoryx2::prelude::*;
+use ins_config::Iceoryx2Config;
+use ins_messages::{
+    MESSAGE_KIND_NAV_SOLUTION, MessageHeader, NAV_STATUS_ALIGNED, NAV_STATUS_GNSS_AIDED,
+    NAV_STATUS_HEADING_VALID, NAV_STATUS_POSITION_VALID, NavSolution,
+};
+use ins_publisher::ipc::{create_node, iceoryx2_config};
+use ins_publisher::store::{PublisherHealth, StoreReader};
+use ins_publisher::time::monotonic_now_ns;
+
+/// Longest wait for anything a test expects; only a broken build gets there.
+pub const GIVE_UP: Duration = Duration::from_secs(30);
+
+/// A prefix no other test (or run) uses: pid, counter, time.
+pub fn unique_prefix(tag: &str) -> String {
+    static COUNTER: AtomicU32 = AtomicU32::new(0);
+    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
+    let nanos = monotonic_now_ns() % 1_000_000;
+    let mut p = format!("ip{}_{n}_{nanos}_{tag}", std::process::id());
+    p.truncate(32);
+    p
+}
+
+/// The iceoryx2 configuration of a prefix.
+pub fn iox(prefix: &str) -> Config {
+    iceoryx2_config(&Iceoryx2Config::default(), Some(prefix)).unwrap()
+}
+
+/// A valid solution marked by `board_time_us`, with a GNSS-aided status.
+pub fn nav(board_time_us: u64) -> NavSolution {
+    NavSolution {
+        header: MessageHeader {
+            status: NAV_STATUS_ALIGNED
+                | NAV_STATUS_HEADING_VALID
+                | NAV_STATUS_POSITION_VALID
+                | NAV_STATUS_GNSS_AIDED,
+            ..MessageHeader::new(MESSAGE_KIND_NAV_SOLUTION)
+        },
+        board_time_us,
+        lat_rad: 48.0_f64.to_radians(),
+        lon_rad: 11.0_f64.to_radians(),
+        height_m: 500.0,
+        vel_ned_mps: [1.0, 2.0, 0.0],
+        q_nav_from_body: [1.0, 0.0, 0.0, 0.0],
+        yaw_rad: 0.5,
+        channel_count: 5,
+        ..NavSolution::default()
+    }
+}
+
+/// The test's stand-in for the estimator: publishes NavSolution on `ins/nav_solution` and
+/// notifies, as the estimator does.
+pub struct NavFeed {
+    _node: Node<ipc::Service>,
+    publisher: Publisher<ipc::Service, NavSolution, ()>,
+    notifier: Notifier<ipc::Service>,
+    seq: u64,
+}
+
+impl NavFeed {
+    pub fn new(prefix: &str) -> Self {
+        let node = create_node(&iox(prefix), "test-estimator").unwrap();
+        let name: ServiceName = "ins/nav_solution".try_into().unwrap();
+        let service = node
+            .service_builder(&name)
+            .publish_subscribe::<NavSolution>()
+            .max_publishers(1)
+            .max_subscribers(8)
+            .subscriber_max_buffer_size(16)
+            .history_size(0)
+            .open_or_create()
+            .unwrap();
+        let publisher = service.publisher_builder().create().unwrap();
+        let notifier = node
+            .service_builder(&name)
+            .event()
+            .open_or_create()
+            .unwrap()
+            .notifier_builder()
+            .create()
+            .unwrap();
+        Self {
+            _node: node,
+            publisher,
+            notifier,
+            seq: 0,
+        }
+    }
+
+    /// Sends `nav` stamped with the next seq and the current host time.
+    pub fn send(&mut self, mut nav: NavSolution) {
+        nav.header.seq = self.seq;
+        self.seq += 1;
+        let now = monotonic_now_ns();
+        nav.header.host_time_ns = now;
+        nav.header.publish_host_time_ns = now;
+        self.publisher.send_copy(nav).unwrap();
+        self.notifier.notify().unwrap();
+    }
+}
+
+/// A child process whose stdout lines arrive on a channel and whose stderr is kept.
+pub struct Proc {
+    pub child: Child,
+    lines: Receiver<String>,
+    stderr: Option<std::thread::JoinHandle<Vec<u8>>>,
+    pub name: String,
+}
+
+impl Proc {
+    pub fn spawn(exe: &str, args: &[&str]) -> Self {
+        let mut child = Command::new(exe)
+            .args(args)
+            .stdin(Stdio::null())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {exe}: {e}"));
+        let stdout = child.stdout.take().unwrap();
+        let (tx, lines) = channel();
+        std::thread::spawn(move || {
+            for line in BufReader::new(stdout).lines() {
+                let Ok(line) = line else { break };
+                if tx.send(line).is_err() {
+                    break;
+                }
+            }
+        });
+        let stderr = ins_tests::pty::collect(child.stderr.take().unwrap());
+        Self {
+            child,
+            lines,
+            stderr: Some(stderr),
+            name: format!("{exe} {}", args.join(" ")),
+        }
+    }
+
+    /// The next stdout line; panics (with the child's stderr) if none comes.
+    pub fn line(&mut self) -> String {
+        match self.lines.recv_timeout(GIVE_UP) {
+            Ok(line) => line,
+            Err(RecvTimeoutError::Timeout) => {
+                panic!("no output from {} within {GIVE_UP:?}", self.name)
+            }
+            Err(RecvTimeoutError::Disconnected) => {
+                let status = self.child.wait().unwrap();
+                let err = self.stderr_text();
+                panic!(
+                    "{} ended ({status}) without the expected output:\n{err}",
+                    self.name
+                )
+            }
+        }
+    }
+
+    /// The next stdout line if one comes within `wait`.
+    pub fn line_within(&mut self, wait: Duration) -> Option<String> {
+        self.lines.recv_timeout(wait).ok()
+    }
+
+    /// The next stdout line parsed as JSON.
+    pub fn json(&mut self) -> serde_json::Value {
+        let line = self.line();
+        serde_json::from_str(&line).unwrap_or_else(|e| panic!("not JSON ({e}): {line}"))
+    }
+
+    /// Reads JSON lines until one has `board_time_us` == `marker`; returns it and the ones
+    /// before.
+    pub fn json_until(&mut self, marker: u64) -> Vec<serde_json::Value> {
+        let mut seen = Vec::new();
+        loop {
+            let v = self.json();
+            let done = v["board_time_us"] == marker;
+            seen.push(v);
+            if done {
+                return seen;
+            }
+        }
+    }
+
+    /// Sends `signal` to the child.
+    pub fn signal(&self, signal: i32) {
+        let pid = i32::try_from(self.child.id()).unwrap();
+        // SAFETY: kill with the pid of our own child (not yet reaped) touches no memory.
+        assert_eq!(unsafe { libc::kill(pid, signal) }, 0);
+    }
+
+    /// kill -9 and reap.
+    pub fn kill9(mut self) {
+        self.signal(libc::SIGKILL);
+        self.child.wait().unwrap();
+    }
+
+    /// Waits for the child to exit; returns whether it succeeded, and its stderr.
+    pub fn finish(mut self) -> (bool, String) {
+        let status = self.child.wait().unwrap();
+        (status.success(), self.stderr_text())
+    }
+
+    /// SIGTERM, then wait: iceoryx2 takes it as a termination request.
+    pub fn stop(self) -> (bool, String) {
+        self.signal(libc::SIGTERM);
+        self.finish()
+    }
+
+    fn stderr_text(&mut self) -> String {
+        self.stderr
+            .take()
+            .map(|h| String::from_utf8_lossy(&h.join().unwrap()).into_owned())
+            .unwrap_or_default()
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        // A test that failed half-way must not leave children behind.
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+pub const PUBLISHER: &str = env!("CARGO_BIN_EXE_ins-publisher");
+pub const TAP: &str = env!("CARGO_BIN_EXE_ins-tap");
+
+/// Starts `ins-publisher` on `prefix` with `extra` arguments.
+pub fn publisher(prefix: &str, extra: &[&str]) -> Proc {
+    let mut args = vec!["--prefix", prefix];
+    args.extend_from_slice(extra);
+    Proc::spawn(PUBLISHER, &args)
+}
+
+/// Starts `ins-tap --format json` on `prefix` with `extra` arguments.
+pub fn tap(prefix: &str, extra: &[&str]) -> Proc {
+    let mut args = vec!["--prefix", prefix, "--format", "json"];
+    args.extend_from_slice(extra);
+    Proc::spawn(TAP, &args)
+}
+
+/// The test's own node on `prefix`, for reading the store.
+pub fn node(prefix: &str) -> Node<ipc::Service> {
+    create_node(&iox(prefix), "test").unwrap()
+}
+
+/// Polls the store every 10 ms until `done` holds for the publisher's health.
+pub fn wait_health(
+    node: &Node<ipc::Service>,
+    what: &str,
+    mut done: impl FnMut(&PublisherHealth) -> bool,
+) -> PublisherHealth {
+    let mut store: Option<StoreReader> = None;
+    let mut last = PublisherHealth::default();
+    ins_tests::pty::wait_for(what, || {
+        if store.is_none() {
+            store = StoreReader::open(node, ins_publisher::store::DEFAULT_STORE_SERVICE).ok();
+        }
+        match &store {
+            Some(s) => {
+                last = s.publisher_health();
+                done(&last)
+            }
+            None => false,
+        }
+    });
+    last
+}
+
+/// Waits until the publisher has opened the estimator's service.
+pub fn wait_connected(node: &Node<ipc::Service>) {
+    wait_health(node, "the publisher to open the navigation service", |h| {
+        h.status & ins_publisher::store::PUBLISHER_STATUS_NAV_CONNECTED != 0
+    });
+}

@@ -1,0 +1,182 @@
+//! `ins-publisher` as a process over real shared memory, fed by a test-side estimator:
+//! late joiners, staleness, hostile input, NMEA output.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)]
+
+mod common;
+
+use std::io::Read;
+
+use common::*;
+use ins_messages::{NAV_STATUS_DEAD_RECKONING, NAV_STATUS_UTC_VALID};
+use ins_nmea::{FixQuality, NmeaReader, PosMode, SentenceData};
+use ins_publisher::nmea_out::parse_hdt;
+use ins_publisher::pose::POSE_STATUS_STALE;
+use ins_publisher::store::PUBLISHER_STATUS_STALE;
+
+#[test]
+fn a_late_joiner_gets_the_latest_pose_at_once() {
+    let prefix = unique_prefix("late");
+    let mut feed = NavFeed::new(&prefix);
+    let publisher = publisher(&prefix, &["--stale-ms", "600000"]);
+    let node = node(&prefix);
+    wait_connected(&node);
+    for t in 1..=3 {
+        feed.send(nav(t));
+    }
+    wait_health(&node, "three poses published", |h| h.poses_published == 3);
+    // Nothing is sent from here on: what the consumer gets is the history.
+    let mut consumer = tap(&prefix, &["--count", "1"]);
+    let first = consumer.json();
+    assert_eq!(
+        first["board_time_us"], 3,
+        "the latest pose, not an older one"
+    );
+    assert_eq!(first["seq"], 2, "the pose service numbers its own poses");
+    assert_eq!(first["stale"], false);
+    assert_eq!(first["missed"], 0);
+    let (ok, err) = consumer.finish();
+    assert!(ok, "{err}");
+    let (ok, err) = publisher.stop();
+    assert!(ok, "publisher failed on SIGTERM: {err}");
+}
+
+#[test]
+fn the_pose_goes_stale_when_the_estimator_stops_and_recovers() {
+    let prefix = unique_prefix("stale");
+    let mut feed = NavFeed::new(&prefix);
+    let _publisher = publisher(&prefix, &["--stale-ms", "200"]);
+    let node = node(&prefix);
+    wait_connected(&node);
+    let mut consumer = tap(&prefix, &[]);
+    feed.send(nav(1));
+    let fresh = consumer.json_until(1);
+    assert_eq!(fresh.last().unwrap()["stale"], false);
+    // The feed stops: the next pose the consumer sees is the same one, marked stale.
+    let stale = consumer.json();
+    assert_eq!(stale["board_time_us"], 1);
+    assert_eq!(stale["stale"], true);
+    assert_ne!(
+        stale["status"].as_u64().unwrap() & u64::from(POSE_STATUS_STALE),
+        0
+    );
+    let health = wait_health(&node, "the store to say stale", |h| {
+        h.status & PUBLISHER_STATUS_STALE != 0
+    });
+    assert_eq!(health.stale_transitions, 1);
+    feed.send(nav(2));
+    let back = consumer.json();
+    assert_eq!(back["board_time_us"], 2);
+    assert_eq!(back["stale"], false);
+    wait_health(&node, "the store to say fresh", |h| {
+        h.status & PUBLISHER_STATUS_STALE == 0
+    });
+}
+
+#[test]
+fn invalid_solutions_are_counted_and_never_reach_consumers() {
+    let prefix = unique_prefix("hostile");
+    let mut feed = NavFeed::new(&prefix);
+    let _publisher = publisher(&prefix, &["--stale-ms", "600000"]);
+    let node = node(&prefix);
+    wait_connected(&node);
+    let mut consumer = tap(&prefix, &[]);
+    let mut bad = [nav(100), nav(101), nav(102), nav(103)];
+    bad[0].lat_rad = f64::NAN;
+    bad[1].q_nav_from_body = [2.0, 0.0, 0.0, 0.0];
+    bad[2].header.message_kind = 1;
+    bad[3].channel_count = 0;
+    for b in bad {
+        feed.send(b);
+    }
+    feed.send(nav(7));
+    let seen = consumer.json_until(7);
+    assert_eq!(seen.len(), 1, "only the valid pose: {seen:?}");
+    let health = wait_health(&node, "the rejections counted", |h| h.nav_rejected == 4);
+    assert_eq!(health.nav_received, 1);
+    assert_eq!(health.nav_missed, 0, "rejected ones arrived: not missed");
+}
+
+#[test]
+fn nmea_output_reads_back_with_dead_reckoning_marked() {
+    let prefix = unique_prefix("nmea");
+    let (mut master, _slave, path) = ins_tests::pty::pty_pair().unwrap();
+    let mut feed = NavFeed::new(&prefix);
+    let _publisher = publisher(
+        &prefix,
+        &[
+            "--stale-ms",
+            "600000",
+            "--nmea-port",
+            &path,
+            "--nmea-rate-hz",
+            "0",
+        ],
+    );
+    let node = node(&prefix);
+    wait_connected(&node);
+    let mut aided = nav(1);
+    aided.header.status |= NAV_STATUS_UTC_VALID;
+    aided.utc_unix_ns = 1_797_223_321_000_000_000;
+    let mut dr = aided;
+    dr.board_time_us = 2;
+    dr.header.status |= NAV_STATUS_DEAD_RECKONING;
+    dr.dead_reckoning_s = 42.0;
+    feed.send(aided);
+    feed.send(dr);
+
+    let mut reader = NmeaReader::new();
+    let mut sentences = Vec::new();
+    let mut headings = Vec::new();
+    let mut pending = Vec::new();
+    let mut buf = [0_u8; 512];
+    ins_tests::pty::wait_for("two NMEA epochs", || {
+        if let Ok(n) = master.read(&mut buf) {
+            let bytes = &buf[..n];
+            reader.push(bytes, |s| sentences.push(s));
+            pending.extend_from_slice(bytes);
+            while let Some(end) = pending.iter().position(|&b| b == b'\n') {
+                let line: Vec<u8> = pending.drain(..=end).collect();
+                if line.get(3..6) == Some(b"HDT") {
+                    headings.push(parse_hdt(&line).unwrap());
+                }
+            }
+        }
+        sentences.len() >= 6 && headings.len() >= 2
+    });
+    assert_eq!(reader.counters().checksum_errors, 0);
+    assert_eq!(reader.counters().malformed, 0);
+    let ggas: Vec<_> = sentences
+        .iter()
+        .filter_map(|s| match s.data {
+            SentenceData::Gga(g) => Some(g),
+            _ => None,
+        })
+        .collect();
+    let rmcs: Vec<_> = sentences
+        .iter()
+        .filter_map(|s| match s.data {
+            SentenceData::Rmc(r) => Some(r),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(ggas[0].quality, FixQuality::Gps);
+    assert_eq!(
+        ggas[1].quality,
+        FixQuality::Estimated,
+        "dead reckoning: quality 6"
+    );
+    assert_eq!(rmcs[0].mode, Some(PosMode::Autonomous));
+    assert_eq!(
+        rmcs[1].mode,
+        Some(PosMode::Estimated),
+        "dead reckoning: mode E"
+    );
+    let p = ggas[1].position.unwrap();
+    assert!((p.lat_deg() - 48.0).abs() < 1e-6 && (p.lon_deg() - 11.0).abs() < 1e-6);
+    assert_eq!(ggas[0].altitude_msl_m, Some(500.0));
+    assert_eq!(
+        headings[0],
+        Some((0.5_f64.to_degrees() * 100.0).round() / 100.0)
+    );
+}
