@@ -223,3 +223,76 @@ impl Link {
         self.health.state = reported;
     }
 }
+
+#[cfg(test)]
+mod tests {
+    #![allow(clippy::unwrap_used)] // test code
+
+    use super::*;
+
+    const MS: u64 = 1_000_000;
+
+    fn timing() -> LinkTiming {
+        LinkTiming::for_period(62_500_000, 500 * MS)
+    }
+
+    #[test]
+    fn failed_opens_back_off_doubling_to_the_cap_and_report_once() {
+        let mut link = Link::new(timing(), 0);
+        let mut now = 0;
+        let mut waits = Vec::new();
+        let mut reported = 0;
+        for _ in 0..10 {
+            assert!(link.open_due(now));
+            if link.open_failed(now, 2).is_some() {
+                reported += 1;
+            }
+            let next = link.retry_at_ns().unwrap();
+            assert!(!link.open_due(next - 1));
+            waits.push((next - now) / MS);
+            now = next;
+        }
+        assert_eq!(
+            waits,
+            [100, 200, 400, 800, 1600, 3200, 5000, 5000, 5000, 5000]
+        );
+        assert_eq!(reported, 1);
+        let h = link.health();
+        assert_eq!((h.errors, h.last_errno, h.state), (10, 2, PORT_STATE_ERROR));
+        assert_eq!(link.opened(now), LinkChange::Opened { after_failures: 10 });
+        assert_eq!(
+            link.health().reopens,
+            0,
+            "the first opening is not a reopen"
+        );
+    }
+
+    #[test]
+    fn a_lost_link_is_retried_soon_and_counted_as_a_reopen() {
+        let mut link = Link::new(timing(), 0);
+        link.opened(0);
+        assert_eq!(link.lost(1_000 * MS, 5), LinkChange::Lost);
+        assert_eq!(link.health().state, PORT_STATE_ERROR);
+        assert_eq!(link.retry_at_ns(), Some(1_100 * MS));
+        link.opened(1_100 * MS);
+        assert_eq!(link.health().reopens, 1);
+        assert_eq!(link.health().state, PORT_STATE_OPEN);
+    }
+
+    #[test]
+    fn silence_is_a_stall_then_a_reopen() {
+        let mut link = Link::new(timing(), 0);
+        link.opened(0);
+        assert_eq!(link.received(10, 100 * MS), None);
+        assert_eq!(link.check_stall(700 * MS), None, "under ten periods");
+        assert_eq!(link.check_stall(800 * MS), Some(LinkChange::Stalled));
+        assert_eq!(link.check_stall(900 * MS), None, "reported once");
+        assert_eq!(link.health().state, PORT_STATE_STALLED);
+        assert_eq!(link.received(1, 950 * MS), Some(LinkChange::Resumed));
+        assert_eq!(link.health().state, PORT_STATE_OPEN);
+        assert_eq!(link.check_stall(10_949 * MS), Some(LinkChange::Stalled));
+        assert_eq!(link.check_stall(10_950 * MS), Some(LinkChange::StallReopen));
+        assert!(matches!(link.state(), LinkState::Closed { .. }));
+        assert_eq!(link.health().bytes_received, 11);
+    }
+}

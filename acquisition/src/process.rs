@@ -398,7 +398,7 @@ impl SerialInput {
             .stop_bits(serialport::StopBits::One)
             .flow_control(serialport::FlowControl::None)
             .open_native()
-            .map_err(std::io::Error::from)
+            .map_err(|e| open_error(&self.path, e))
             .and_then(|port| set_nonblocking(port.as_raw_fd()).map(|()| port));
         match opened {
             Ok(port) => {
@@ -439,6 +439,15 @@ impl SerialInput {
             }
             log_change(self.what, &self.path, change, None);
         }
+    }
+}
+
+/// serialport's error keeps the kind but not the OS error number; the path's own lookup
+/// gives it for the common cases (missing device, no permission).
+fn open_error(path: &str, e: serialport::Error) -> std::io::Error {
+    match std::fs::metadata(path) {
+        Err(lookup) if lookup.raw_os_error().is_some() => lookup,
+        _ => std::io::Error::from(e),
     }
 }
 

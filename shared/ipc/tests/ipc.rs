@@ -14,6 +14,17 @@ use ins_ipc::{
 use ins_messages::{AcquisitionHealth, RawImuSample};
 use proptest::prelude::*;
 
+/// A configuration for `prefix` in which iceoryx2 itself never removes dead nodes (its
+/// defaults do, on node creation and service opening): what is removed then, `create_node`
+/// removed.
+fn config_without_automatic_cleanup(prefix: &str) -> iceoryx2::config::Config {
+    let mut config = iceoryx2_config(&Iceoryx2Config::default(), Some(prefix)).unwrap();
+    config.global.node.cleanup_dead_nodes_on_creation = false;
+    config.global.node.cleanup_dead_nodes_on_destruction = false;
+    config.global.service.cleanup_dead_nodes_on_open = false;
+    config
+}
+
 fn config(tag: &str) -> iceoryx2::config::Config {
     iceoryx2_config(&Iceoryx2Config::default(), Some(&unique_test_prefix(tag))).unwrap()
 }
@@ -171,7 +182,7 @@ fn child_holds_a_publisher() {
     let Ok(prefix) = std::env::var("INS_IPC_TEST_PREFIX") else {
         return;
     };
-    let config = iceoryx2_config(&Iceoryx2Config::default(), Some(&prefix)).unwrap();
+    let config = config_without_automatic_cleanup(&prefix);
     let node = create_node(&config, "doomed").unwrap();
     let _tx = Sender::<RawImuSample>::create(&node, "t/raw", ServiceLimits::STREAM).unwrap();
     println!("ready");
@@ -195,7 +206,7 @@ fn a_crashed_publisher_is_cleaned_up() {
         .unwrap();
     let mut lines = std::io::BufReader::new(child.stdout.take().unwrap()).lines();
     assert!(lines.any(|l| l.is_ok_and(|l| l.contains("ready"))));
-    let config = iceoryx2_config(&Iceoryx2Config::default(), Some(&prefix)).unwrap();
+    let config = config_without_automatic_cleanup(&prefix);
     {
         // While it lives, its publisher holds the one slot.
         let node = create_node(&config, "survivor").unwrap();
