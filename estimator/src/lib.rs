@@ -7,6 +7,10 @@
 //! text formats ([`kfgins`]). Still to come: the secondary filter and
 //! replay (issue 5), the primary filters (issue 6), the process (issue 7).
 
+pub mod chi2;
 pub mod earth;
+pub mod eskf;
 pub mod kfgins;
+pub mod navigator;
+pub mod setup;
 pub mod strapdown;

@@ -34,6 +34,10 @@ pub struct FilterConfig {
     pub gnss_position_sigma_m: f64,
     /// GNSS velocity sigma in m/s, used when the receiver reports none; default 0.3.
     pub gnss_velocity_sigma_mps: f64,
+    /// Correlation time in s of the receiver's position errors, 0 to 3600; default 0 (white,
+    /// each fix independent). Real receivers' errors wander over a minute or more; with a
+    /// correlation time the filter no longer claims a position better than a fix.
+    pub gnss_position_correlation_time_s: f64,
     /// How far back in s a late GNSS fix is still fused at its time of validity, 0 to 10;
     /// default 1. Must cover `gnss.latency_s`.
     pub fixed_delay_horizon_s: f64,
@@ -86,6 +90,7 @@ impl Default for FilterConfig {
             gnss_gate_probability: 0.999,
             gnss_position_sigma_m: 5.0,
             gnss_velocity_sigma_mps: 0.3,
+            gnss_position_correlation_time_s: 0.0,
             fixed_delay_horizon_s: 1.0,
             vehicle_constraint: true,
             constraint_lateral_velocity_sigma_mps: 0.2,
@@ -118,7 +123,7 @@ impl FilterConfig {
         report: &mut Report,
     ) {
         use Allowed::{AtLeastBelow, Between, PositiveUpTo};
-        let checks: [(&str, f64, Allowed); 20] = [
+        let checks: [(&str, f64, Allowed); 21] = [
             (
                 "gnss_gate_probability",
                 self.gnss_gate_probability,
@@ -133,6 +138,11 @@ impl FilterConfig {
                 "gnss_velocity_sigma_mps",
                 self.gnss_velocity_sigma_mps,
                 PositiveUpTo(100.0),
+            ),
+            (
+                "gnss_position_correlation_time_s",
+                self.gnss_position_correlation_time_s,
+                Between(0.0, 3600.0),
             ),
             (
                 "fixed_delay_horizon_s",

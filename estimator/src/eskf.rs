@@ -1,0 +1,600 @@
+//! The secondary filter's error-state Kalman filter: 21 error states over position, velocity,
+//! attitude and the IMU's residual errors, with the covariance propagated from a transition
+//! matrix accumulated over several IMU samples.
+//!
+//! Error states (`x̂ − x` for the navigation states, `x − x̂` owed to the sensors), in this
+//! order, all resolved in NED unless said:
+//!
+//! | index | state | unit |
+//! | --- | --- | --- |
+//! | 0..3 | position error `δr` north, east, down | m |
+//! | 3..6 | velocity error `δv` | m/s |
+//! | 6..9 | attitude error `φ` (phi-angle: `Ĉ_b^n = (I − [φ×])·C_b^n`) | rad |
+//! | 9..12 | gyro bias still owed, FRD | rad/s |
+//! | 12..15 | accelerometer bias still owed, FRD | m/s² |
+//! | 15..18 | gyro scale-factor error still owed, FRD | 1 |
+//! | 18..21 | accelerometer scale-factor error still owed, FRD | 1 |
+//!
+//! Continuous error dynamics (Shin, *Estimation techniques for low-cost inertial navigation*,
+//! 2005, §2.3, the model KF-GINS implements; Groves 2013 §14.2.4 gives the same in its own
+//! notation), with `δω = δb_g + diag(ω^b)·δs_g` and `δf = δb_a + diag(f^b)·δs_a`:
+//!
+//! - `δṙ = δv` (the transport-rate terms of `δṙ` are below a land vehicle's resolution);
+//! - `δv̇ = [f^n×]·φ + C_b^n·δf − (2ω_ie^n + ω_en^n) × δv + (2g/R)·δr_D·e_D`;
+//! - `φ̇ = −ω_in^n × φ + δω_in^n(δv) − C_b^n·δω`;
+//! - each sensor state a first-order Gauss–Markov process `ẋ = −x/T + w`, `q = 2σ²/T`, or a
+//!   random walk when its correlation time is infinite.
+//!
+//! Why the covariance is not propagated at every IMU sample: `Φ·P·Φᵀ` for 21 states costs
+//! about 19 000 multiply-adds, ten times the strapdown step. Instead each sample multiplies its
+//! sparse `I + F·dt` into an accumulated `Φ` (only the non-zero 3×3 blocks of `F`: about 700
+//! multiply-adds), and `P ← Φ·(P + Q/2)·Φᵀ + Q/2` runs once per covariance interval (by
+//! default 20 ms) and always before a measurement. Over such an interval the error dynamics of
+//! a land vehicle are nearly constant, so the result differs from per-sample propagation by
+//! second-order terms in the interval (measured in the tests).
+
+use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
+
+use crate::earth;
+use crate::strapdown::NavState;
+
+/// Number of error states.
+pub const N: usize = 21;
+/// Index of the position error block.
+pub const POS: usize = 0;
+/// Index of the velocity error block.
+pub const VEL: usize = 3;
+/// Index of the attitude error block.
+pub const ATT: usize = 6;
+/// Index of the gyro bias block.
+pub const GYRO_BIAS: usize = 9;
+/// Index of the accelerometer bias block.
+pub const ACCEL_BIAS: usize = 12;
+/// Index of the gyro scale-factor block.
+pub const GYRO_SCALE: usize = 15;
+/// Index of the accelerometer scale-factor block.
+pub const ACCEL_SCALE: usize = 18;
+
+/// Error-state vector.
+pub type StateVector = SVector<f64, N>;
+/// Error-state covariance.
+pub type Covariance = SMatrix<f64, N, N>;
+
+/// Smallest variance a diagonal element may fall to before it counts as a repair.
+const MIN_VARIANCE: f64 = 1e-30;
+
+/// One sensor error's process model: `σ` the steady-state standard deviation and `T` the
+/// correlation time of a first-order Gauss–Markov process, or a random walk of density `q`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum ErrorProcess {
+    /// First-order Gauss–Markov: steady-state sigma (state unit) and correlation time (s).
+    GaussMarkov {
+        /// Steady-state standard deviation, in the state's unit.
+        sigma: f64,
+        /// Correlation time, s.
+        correlation_time_s: f64,
+    },
+    /// Random walk: driving noise density in state unit per √s.
+    RandomWalk {
+        /// Driving noise, state unit per √s.
+        density_per_sqrt_s: f64,
+    },
+    /// Not estimated: held at its current value, variance zero.
+    Fixed,
+}
+
+impl ErrorProcess {
+    /// `1/T` of the dynamics (0 for a random walk), 1/s.
+    fn inverse_time_constant(self) -> f64 {
+        match self {
+            Self::GaussMarkov {
+                correlation_time_s, ..
+            } => 1.0 / correlation_time_s,
+            _ => 0.0,
+        }
+    }
+
+    /// Driving noise power spectral density, state unit² per s.
+    fn noise_density(self) -> f64 {
+        match self {
+            Self::GaussMarkov {
+                sigma,
+                correlation_time_s,
+            } => 2.0 * sigma * sigma / correlation_time_s,
+            Self::RandomWalk { density_per_sqrt_s } => density_per_sqrt_s * density_per_sqrt_s,
+            Self::Fixed => 0.0,
+        }
+    }
+
+    /// Initial standard deviation to use when none is given: the steady state of a
+    /// Gauss–Markov process, 0 for a fixed one.
+    pub fn steady_sigma(self) -> Option<f64> {
+        match self {
+            Self::GaussMarkov { sigma, .. } => Some(sigma),
+            Self::RandomWalk { .. } => None,
+            Self::Fixed => Some(0.0),
+        }
+    }
+}
+
+/// Noise of the IMU as the secondary filter models it, in SI units.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct ImuNoise {
+    /// Gyro angle random walk, rad/√s (deg/√h × π/180 / 60).
+    pub gyro_arw_rad_per_sqrt_s: f64,
+    /// Accelerometer velocity random walk, m/s/√s (m/s/√h / 60).
+    pub accel_vrw_mps_per_sqrt_s: f64,
+    /// Gyro bias process, rad/s.
+    pub gyro_bias: ErrorProcess,
+    /// Accelerometer bias process, m/s².
+    pub accel_bias: ErrorProcess,
+    /// Gyro scale-factor error process, dimensionless.
+    pub gyro_scale: ErrorProcess,
+    /// Accelerometer scale-factor error process, dimensionless.
+    pub accel_scale: ErrorProcess,
+}
+
+/// The IMU's residual errors as currently estimated, FRD; applied to every raw sample.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+pub struct SensorErrors {
+    /// Gyro bias, rad/s.
+    pub gyro_bias_radps: Vector3<f64>,
+    /// Accelerometer bias, m/s².
+    pub accel_bias_mps2: Vector3<f64>,
+    /// Gyro scale-factor error (measured = (1 + s)·true + b).
+    pub gyro_scale: Vector3<f64>,
+    /// Accelerometer scale-factor error.
+    pub accel_scale: Vector3<f64>,
+}
+
+impl SensorErrors {
+    /// Corrects increments over `dt_s`: `(Δ − b·dt) / (1 + s)` per axis.
+    pub fn correct_increments(
+        &self,
+        dtheta_body_rad: Vector3<f64>,
+        dvel_body_mps: Vector3<f64>,
+        dt_s: f64,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        let dtheta = (dtheta_body_rad - self.gyro_bias_radps * dt_s)
+            .component_div(&self.gyro_scale.add_scalar(1.0));
+        let dvel = (dvel_body_mps - self.accel_bias_mps2 * dt_s)
+            .component_div(&self.accel_scale.add_scalar(1.0));
+        (dtheta, dvel)
+    }
+
+    /// Corrects rates: `(x − b) / (1 + s)` per axis.
+    pub fn correct_rates(
+        &self,
+        rate_body_radps: Vector3<f64>,
+        specific_force_body_mps2: Vector3<f64>,
+    ) -> (Vector3<f64>, Vector3<f64>) {
+        self.correct_increments(rate_body_radps, specific_force_body_mps2, 1.0)
+    }
+
+    fn is_finite(&self) -> bool {
+        [
+            self.gyro_bias_radps,
+            self.accel_bias_mps2,
+            self.gyro_scale,
+            self.accel_scale,
+        ]
+        .iter()
+        .all(|v| v.iter().all(|x| x.is_finite()))
+    }
+}
+
+/// What a measurement update did.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum UpdateOutcome {
+    /// Fused; the normalised innovation squared over its gate.
+    Accepted {
+        /// `νᵀ·S⁻¹·ν / gate` (< 1).
+        test_ratio: f64,
+    },
+    /// Rejected by the gate; nothing changed.
+    Rejected {
+        /// `νᵀ·S⁻¹·ν / gate` (≥ 1).
+        test_ratio: f64,
+    },
+    /// The innovation covariance was not invertible or not finite; nothing changed.
+    Singular,
+}
+
+/// The error-state filter: covariance, accumulated transition, and the sensor errors fed back.
+#[derive(Debug, Clone)]
+pub struct ErrorStateFilter {
+    p: Covariance,
+    phi: Covariance,
+    q_diag: StateVector,
+    accumulated_s: f64,
+    noise: ImuNoise,
+    sensor: SensorErrors,
+    /// Covariance elements repaired (negative or non-finite variances, asymmetry beyond
+    /// rounding).
+    pub covariance_repairs: u64,
+}
+
+/// Inputs of one propagation step: the state and the corrected sensor values over it.
+#[derive(Debug, Clone, Copy)]
+pub struct StepInput<'a> {
+    /// Navigation state at the end of the step.
+    pub nav: &'a NavState,
+    /// Corrected angular rate ω_ib^b over the step, FRD, rad/s.
+    pub rate_body_radps: Vector3<f64>,
+    /// Corrected specific force f^b over the step, FRD, m/s².
+    pub specific_force_body_mps2: Vector3<f64>,
+    /// Step length, s.
+    pub dt_s: f64,
+    /// Extra attitude and velocity noise variance for this step (saturated samples), rad²
+    /// and m²/s².
+    pub extra_variance: (f64, f64),
+}
+
+impl ErrorStateFilter {
+    /// A filter with covariance `p0` (symmetrised) and sensor errors `sensor`.
+    pub fn new(p0: Covariance, noise: ImuNoise, sensor: SensorErrors) -> Self {
+        let mut filter = Self {
+            p: p0,
+            phi: Covariance::identity(),
+            q_diag: StateVector::zeros(),
+            accumulated_s: 0.0,
+            noise,
+            sensor,
+            covariance_repairs: 0,
+        };
+        filter.freeze_fixed_states();
+        filter.symmetrise();
+        filter
+    }
+
+    /// The covariance, as of the last [`ErrorStateFilter::flush`].
+    pub fn covariance(&self) -> &Covariance {
+        &self.p
+    }
+
+    /// Replaces the covariance (a reset); fixed sensor states keep zero variance.
+    pub fn set_covariance(&mut self, p: Covariance) {
+        self.p = p;
+        self.phi = Covariance::identity();
+        self.q_diag = StateVector::zeros();
+        self.accumulated_s = 0.0;
+        self.freeze_fixed_states();
+        self.symmetrise();
+    }
+
+    /// The sensor errors fed back so far.
+    pub fn sensor_errors(&self) -> &SensorErrors {
+        &self.sensor
+    }
+
+    /// Replaces the sensor errors (a restart from saved values).
+    pub fn set_sensor_errors(&mut self, sensor: SensorErrors) {
+        self.sensor = sensor;
+    }
+
+    /// Seconds of propagation accumulated but not yet applied to the covariance.
+    pub fn pending_s(&self) -> f64 {
+        self.accumulated_s
+    }
+
+    /// Multiplies one step's `I + F·dt` into the accumulated transition and adds its process
+    /// noise. Allocation-free, a fixed amount of arithmetic.
+    pub fn accumulate(&mut self, step: &StepInput<'_>) {
+        let dt = step.dt_s;
+        let nav = step.nav;
+        let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
+        let w = step.rate_body_radps;
+        let f = step.specific_force_body_mps2;
+        let f_ned = c * f;
+        let w_ie = earth::earth_rate_ned_radps(nav.lat_rad);
+        let w_en = earth::transport_rate_ned_radps(nav.lat_rad, nav.height_m, &nav.vel_ned_mps);
+        let w_in = w_ie + w_en;
+        let rm_h = earth::meridian_radius_m(nav.lat_rad) + nav.height_m;
+        let rn_h = earth::transverse_radius_m(nav.lat_rad) + nav.height_m;
+        let gravity = earth::normal_gravity_mps2(nav.lat_rad, nav.height_m);
+
+        let mut f_vr = Matrix3::zeros();
+        f_vr[(2, 2)] = 2.0 * gravity / (rm_h * rn_h).sqrt();
+        let f_vv = -skew(&(2.0 * w_ie + w_en));
+        let f_vphi = skew(&f_ned);
+        let f_phiphi = -skew(&w_in);
+        let mut f_phiv = Matrix3::zeros();
+        f_phiv[(0, 1)] = 1.0 / rn_h;
+        f_phiv[(1, 0)] = -1.0 / rm_h;
+        f_phiv[(2, 1)] = -nav.lat_rad.tan() / rn_h;
+        let c_diag_f = c * Matrix3::from_diagonal(&f);
+        let c_diag_w = c * Matrix3::from_diagonal(&w);
+
+        // Rows of F·Φ, block row by block row, from the rows of Φ before this step.
+        let phi = &self.phi;
+        let rows = |i: usize| phi.fixed_rows::<3>(i);
+        let d_pos = rows(VEL).into_owned();
+        let d_vel = f_vr * rows(POS)
+            + f_vv * rows(VEL)
+            + f_vphi * rows(ATT)
+            + c * rows(ACCEL_BIAS)
+            + c_diag_f * rows(ACCEL_SCALE);
+        let d_att = f_phiv * rows(VEL) + f_phiphi * rows(ATT)
+            - c * rows(GYRO_BIAS)
+            - c_diag_w * rows(GYRO_SCALE);
+        let processes = [
+            (GYRO_BIAS, self.noise.gyro_bias),
+            (ACCEL_BIAS, self.noise.accel_bias),
+            (GYRO_SCALE, self.noise.gyro_scale),
+            (ACCEL_SCALE, self.noise.accel_scale),
+        ];
+        let mut d_sensor = [SMatrix::<f64, 3, N>::zeros(); 4];
+        for (d, (index, process)) in d_sensor.iter_mut().zip(processes) {
+            *d = rows(index) * -process.inverse_time_constant();
+        }
+        let mut rows_mut = |i: usize, d: &SMatrix<f64, 3, N>| {
+            let mut block = self.phi.fixed_rows_mut::<3>(i);
+            block += d * dt;
+        };
+        rows_mut(POS, &d_pos);
+        rows_mut(VEL, &d_vel);
+        rows_mut(ATT, &d_att);
+        for (d, (index, _)) in d_sensor.iter().zip(processes) {
+            rows_mut(index, d);
+        }
+
+        let (extra_att, extra_vel) = step.extra_variance;
+        let arw2 = self.noise.gyro_arw_rad_per_sqrt_s.powi(2);
+        let vrw2 = self.noise.accel_vrw_mps_per_sqrt_s.powi(2);
+        for k in 0..3 {
+            self.q_diag[VEL + k] += vrw2 * dt + extra_vel;
+            self.q_diag[ATT + k] += arw2 * dt + extra_att;
+            for (index, process) in processes {
+                self.q_diag[index + k] += process.noise_density() * dt;
+            }
+        }
+        self.accumulated_s += dt;
+    }
+
+    /// Applies the accumulated transition: `P ← Φ·(P + Q/2)·Φᵀ + Q/2` (trapezoidal noise),
+    /// then starts a new accumulation. Returns whether the covariance needed a repair.
+    pub fn flush(&mut self) -> bool {
+        if self.accumulated_s == 0.0 {
+            return false;
+        }
+        let half_q = Covariance::from_diagonal(&(self.q_diag * 0.5));
+        self.p = self.phi * (self.p + half_q) * self.phi.transpose() + half_q;
+        self.phi = Covariance::identity();
+        self.q_diag = StateVector::zeros();
+        self.accumulated_s = 0.0;
+        self.condition()
+    }
+
+    /// Measurement update `z = H·x + v`, `v ~ N(0, R)`, gated at `gate` (the chi-square
+    /// quantile for `M` degrees of freedom; `f64::INFINITY` for none). On acceptance the
+    /// error estimate is fed back into `nav` and the sensor errors, and the error state is
+    /// zero again. Flush before calling (the caller knows when it is due).
+    pub fn update<const M: usize>(
+        &mut self,
+        nav: &mut NavState,
+        z: &SVector<f64, M>,
+        h: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+        gate: f64,
+    ) -> UpdateOutcome {
+        let ph_t = self.p * h.transpose();
+        let s = h * ph_t + r;
+        let Some(s_inv) = s.try_inverse() else {
+            return UpdateOutcome::Singular;
+        };
+        let nis = (z.transpose() * s_inv * z)[(0, 0)];
+        if !nis.is_finite() || nis < 0.0 {
+            return UpdateOutcome::Singular;
+        }
+        let test_ratio = nis / gate;
+        if test_ratio >= 1.0 {
+            return UpdateOutcome::Rejected { test_ratio };
+        }
+        let k = ph_t * s_inv;
+        let dx = k * z;
+        // Joseph form, for a covariance that stays positive with rounding.
+        let i_kh = Covariance::identity() - k * h;
+        self.p = i_kh * self.p * i_kh.transpose() + k * r * k.transpose();
+        self.condition();
+        self.feed_back(nav, &dx);
+        UpdateOutcome::Accepted { test_ratio }
+    }
+
+    /// Applies an error estimate: `r ← r̂ − δr`, `v ← v̂ − δv`, `q ← q(φ) ⊗ q̂`, sensor errors
+    /// plus what is owed.
+    fn feed_back(&mut self, nav: &mut NavState, dx: &StateVector) {
+        let d_pos = dx.fixed_rows::<3>(POS);
+        let rm_h = earth::meridian_radius_m(nav.lat_rad) + nav.height_m;
+        let rn_h = earth::transverse_radius_m(nav.lat_rad) + nav.height_m;
+        nav.lat_rad -= d_pos[0] / rm_h;
+        nav.lon_rad -= d_pos[1] / (rn_h * nav.lat_rad.cos());
+        nav.height_m += d_pos[2];
+        nav.vel_ned_mps -= dx.fixed_rows::<3>(VEL);
+        let phi = Vector3::from(dx.fixed_rows::<3>(ATT));
+        nav.q_nav_from_body = UnitQuaternion::from_scaled_axis(phi) * nav.q_nav_from_body;
+        nav.q_nav_from_body.renormalize();
+        self.sensor.gyro_bias_radps += dx.fixed_rows::<3>(GYRO_BIAS);
+        self.sensor.accel_bias_mps2 += dx.fixed_rows::<3>(ACCEL_BIAS);
+        self.sensor.gyro_scale += dx.fixed_rows::<3>(GYRO_SCALE);
+        self.sensor.accel_scale += dx.fixed_rows::<3>(ACCEL_SCALE);
+    }
+
+    /// Whether the covariance and sensor errors are all finite.
+    pub fn is_finite(&self) -> bool {
+        self.p.iter().all(|x| x.is_finite()) && self.sensor.is_finite()
+    }
+
+    fn freeze_fixed_states(&mut self) {
+        let processes = [
+            (GYRO_BIAS, self.noise.gyro_bias),
+            (ACCEL_BIAS, self.noise.accel_bias),
+            (GYRO_SCALE, self.noise.gyro_scale),
+            (ACCEL_SCALE, self.noise.accel_scale),
+        ];
+        for (index, process) in processes {
+            if process == ErrorProcess::Fixed {
+                for i in index..index + 3 {
+                    self.p.row_mut(i).fill(0.0);
+                    self.p.column_mut(i).fill(0.0);
+                }
+            }
+        }
+    }
+
+    fn symmetrise(&mut self) {
+        let t = self.p.transpose();
+        self.p = (self.p + t) * 0.5;
+    }
+
+    /// Symmetrises and repairs the covariance: a non-finite or negative variance is set to
+    /// its floor with its correlations removed, a correlation beyond ±1 is clipped. Returns
+    /// whether anything needed repair.
+    fn condition(&mut self) -> bool {
+        self.symmetrise();
+        let mut repaired = false;
+        for i in 0..N {
+            let v = self.p[(i, i)];
+            if !v.is_finite() || v < 0.0 {
+                self.p.row_mut(i).fill(0.0);
+                self.p.column_mut(i).fill(0.0);
+                self.p[(i, i)] = MIN_VARIANCE;
+                repaired = true;
+            }
+        }
+        for i in 0..N {
+            for j in (i + 1)..N {
+                let limit = (self.p[(i, i)] * self.p[(j, j)]).sqrt();
+                let pij = self.p[(i, j)];
+                if !pij.is_finite() || pij.abs() > limit {
+                    let clipped = if pij.is_finite() {
+                        pij.clamp(-limit, limit)
+                    } else {
+                        0.0
+                    };
+                    self.p[(i, j)] = clipped;
+                    self.p[(j, i)] = clipped;
+                    repaired = true;
+                }
+            }
+        }
+        if repaired {
+            self.covariance_repairs += 1;
+        }
+        repaired
+    }
+}
+
+/// `[a×]`, the cross-product matrix: `[a×]·b = a × b`.
+pub fn skew(a: &Vector3<f64>) -> Matrix3<f64> {
+    Matrix3::new(0.0, -a.z, a.y, a.z, 0.0, -a.x, -a.y, a.x, 0.0)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn noise() -> ImuNoise {
+        ImuNoise {
+            gyro_arw_rad_per_sqrt_s: 1e-3,
+            accel_vrw_mps_per_sqrt_s: 1e-2,
+            gyro_bias: ErrorProcess::GaussMarkov {
+                sigma: 1e-4,
+                correlation_time_s: 3600.0,
+            },
+            accel_bias: ErrorProcess::RandomWalk {
+                density_per_sqrt_s: 1e-4,
+            },
+            gyro_scale: ErrorProcess::Fixed,
+            accel_scale: ErrorProcess::Fixed,
+        }
+    }
+
+    fn nav() -> NavState {
+        NavState {
+            lat_rad: 0.5,
+            lon_rad: 0.2,
+            height_m: 100.0,
+            vel_ned_mps: Vector3::new(10.0, 3.0, 0.0),
+            q_nav_from_body: UnitQuaternion::from_euler_angles(0.02, -0.01, 0.7),
+        }
+    }
+
+    #[test]
+    fn skew_is_the_cross_product() {
+        let a = Vector3::new(1.0, -2.0, 3.0);
+        let b = Vector3::new(0.5, 4.0, -1.0);
+        assert!((skew(&a) * b - a.cross(&b)).norm() < 1e-15);
+    }
+
+    /// Accumulating `I + F·dt` over ten steps and flushing once equals flushing after each
+    /// step up to terms of second order in the interval.
+    #[test]
+    fn accumulated_transition_matches_per_step_propagation() {
+        let p0 = Covariance::from_diagonal_element(1e-2);
+        let mut once = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
+        let mut each = once.clone();
+        let nav = nav();
+        let step = StepInput {
+            nav: &nav,
+            rate_body_radps: Vector3::new(0.01, -0.02, 0.3),
+            specific_force_body_mps2: Vector3::new(1.0, 0.5, -9.8),
+            dt_s: 0.005,
+            extra_variance: (0.0, 0.0),
+        };
+        for _ in 0..10 {
+            once.accumulate(&step);
+            each.accumulate(&step);
+            each.flush();
+        }
+        once.flush();
+        let diff = (once.covariance() - each.covariance()).abs().max();
+        let scale = each.covariance().abs().max();
+        assert!(diff / scale < 1e-3, "relative difference {}", diff / scale);
+        assert!(diff > 0.0, "the two schedules cannot agree exactly");
+        // Fixed states stay at zero variance.
+        assert_eq!(once.covariance()[(GYRO_SCALE, GYRO_SCALE)], 0.0);
+    }
+
+    #[test]
+    fn update_pulls_towards_the_measurement_and_shrinks_the_variance() {
+        let p0 = Covariance::from_diagonal_element(25.0);
+        let mut filter = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
+        let mut state = nav();
+        let lat0 = state.lat_rad;
+        // Estimate 4 m north of the measurement.
+        let z = SVector::<f64, 3>::new(4.0, 0.0, 0.0);
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, POS).fill_with_identity();
+        let r = SMatrix::<f64, 3, 3>::from_diagonal_element(1.0);
+        let outcome = filter.update(&mut state, &z, &h, &r, 16.0);
+        assert!(
+            matches!(outcome, UpdateOutcome::Accepted { .. }),
+            "{outcome:?}"
+        );
+        let moved_m = (lat0 - state.lat_rad) * earth::meridian_radius_m(lat0);
+        assert!((moved_m - 4.0 * 25.0 / 26.0).abs() < 1e-3, "{moved_m}");
+        assert!((filter.covariance()[(0, 0)] - 25.0 / 26.0).abs() < 1e-9);
+        // A 50 m jump against 1 m of innovation sigma is rejected and changes nothing.
+        let before = state;
+        let far = SVector::<f64, 3>::new(50.0, 0.0, 0.0);
+        let outcome = filter.update(&mut state, &far, &h, &r, 16.0);
+        assert!(
+            matches!(outcome, UpdateOutcome::Rejected { .. }),
+            "{outcome:?}"
+        );
+        assert_eq!(state, before);
+    }
+
+    #[test]
+    fn conditioning_repairs_negative_and_non_finite_variances() {
+        let mut p0 = Covariance::from_diagonal_element(1.0);
+        p0[(3, 3)] = -1.0;
+        p0[(4, 5)] = f64::NAN;
+        let mut filter = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
+        assert!(filter.condition());
+        assert!(filter.covariance().iter().all(|x| x.is_finite()));
+        assert!(filter.covariance()[(3, 3)] > 0.0);
+        assert_eq!(filter.covariance_repairs, 1);
+        assert!(!filter.condition());
+    }
+}

@@ -1,0 +1,154 @@
+//! The navigator's configuration from an installation's (`ins_config::Config`), and the
+//! conversion of a raw sample's voltages to physical units with the nominal calibration.
+
+use ins_config::{Channel, ChannelRole, Config, InertialChannel, ProcessModel, SensorSet};
+use nalgebra::{Rotation3, Vector3};
+
+use crate::eskf::ErrorProcess;
+use crate::navigator::{ImuData, NavigatorConfig};
+
+/// The navigator's configuration for an installation: noise and error processes from the
+/// channels (converted from volts with the nominal sensitivities; the largest over the axes),
+/// tuning from `[filter]`, lever arm from `[gnss]`, mounting from `[mounting]`.
+///
+/// A random-ramp model is passed on as a random walk of the same driving noise: the ramp's
+/// rate state belongs to the primary filters.
+pub fn navigator_config(config: &Config) -> NavigatorConfig {
+    let deg = std::f64::consts::PI / 180.0;
+    let mut nav = NavigatorConfig::typical_mems();
+    let filter = config.filter();
+    let (gyros, accels) = inertial_channels(config.channels());
+    if let Some(g) = worst(&gyros) {
+        nav.noise.gyro_arw_rad_per_sqrt_s = g.white_noise_si;
+        nav.noise.gyro_bias = g.offset;
+        nav.noise.gyro_scale = g.scale;
+        nav.initial_sensor_sigma[0] = g.offset_initial;
+        nav.initial_sensor_sigma[2] = g.scale_initial;
+    }
+    if let Some(a) = worst(&accels) {
+        nav.noise.accel_vrw_mps_per_sqrt_s = a.white_noise_si;
+        nav.noise.accel_bias = a.offset;
+        nav.noise.accel_scale = a.scale;
+        nav.initial_sensor_sigma[1] = a.offset_initial;
+        nav.initial_sensor_sigma[3] = a.scale_initial;
+    }
+    nav.reduced_set = config.sensor_set() == SensorSet::PaperReduced;
+    nav.gnss_gate_probability = filter.gnss_gate_probability;
+    nav.gnss_position_sigma_m = filter.gnss_position_sigma_m;
+    nav.gnss_velocity_sigma_mps = filter.gnss_velocity_sigma_mps;
+    nav.gnss_position_correlation_s = filter.gnss_position_correlation_time_s;
+    nav.fixed_delay_horizon_s = filter.fixed_delay_horizon_s;
+    nav.vehicle_constraint = filter.vehicle_constraint;
+    nav.constraint_lateral_sigma_mps = filter.constraint_lateral_velocity_sigma_mps;
+    nav.constraint_vertical_sigma_mps = filter.constraint_vertical_velocity_sigma_mps;
+    nav.standstill.window_s = filter.standstill_window_s;
+    nav.standstill.max_rate_std_radps = filter.standstill_max_rate_std_dps * deg;
+    nav.standstill.max_accel_std_mps2 = filter.standstill_max_accel_std_mps2;
+    nav.standstill.max_mean_rate_radps = filter.standstill_max_mean_rate_dps * deg;
+    nav.standstill.max_mean_horizontal_accel_mps2 =
+        filter.standstill_max_mean_horizontal_accel_mps2;
+    nav.standstill.max_gnss_speed_mps = filter.standstill_max_gnss_speed_mps;
+    nav.zero_velocity_sigma_mps = filter.zero_velocity_sigma_mps;
+    nav.zero_rate_sigma_radps = filter.zero_rate_sigma_dps * deg;
+    nav.odometer_speed_sigma_mps = filter.odometer_speed_sigma_mps;
+    nav.initial_position_sigma_m = filter.initial_position_sigma_m;
+    nav.initial_velocity_sigma_mps = filter.initial_velocity_sigma_mps;
+    nav.initial_tilt_sigma_rad = filter.initial_tilt_sigma_deg * deg;
+    nav.initial_heading_sigma_rad = filter.initial_heading_sigma_deg * deg;
+    nav.max_sample_gap_s = filter.max_sample_gap_s;
+    nav.lever_arm_body_m = Vector3::from(config.gnss().lever_arm_body_m);
+    let m = config.mounting().vehicle_from_body_matrix();
+    nav.vehicle_from_body =
+        Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_fn(|i, j| m[i][j]));
+    nav
+}
+
+/// One inertial channel's figures in SI units.
+#[derive(Debug, Clone, Copy)]
+struct AxisFigures {
+    white_noise_si: f64,
+    offset: ErrorProcess,
+    scale: ErrorProcess,
+    offset_initial: f64,
+    scale_initial: f64,
+}
+
+fn inertial_channels(channels: &[Channel]) -> (Vec<AxisFigures>, Vec<AxisFigures>) {
+    let mut gyros = Vec::new();
+    let mut accels = Vec::new();
+    for channel in channels {
+        match &channel.role {
+            ChannelRole::Gyro(c) => gyros.push(figures(c)),
+            ChannelRole::Accelerometer(c) => accels.push(figures(c)),
+            _ => {}
+        }
+    }
+    (gyros, accels)
+}
+
+fn figures(c: &InertialChannel) -> AxisFigures {
+    let k = c.sensitivity_v_per_si.abs();
+    AxisFigures {
+        white_noise_si: c.white_noise_v_per_sqrt_hz / k,
+        offset: process(&c.offset_model_v, k),
+        scale: process(&c.sensitivity_model_v_per_si, k),
+        offset_initial: c.offset_initial_sigma_v / k,
+        scale_initial: c.sensitivity_initial_sigma_v_per_si / k,
+    }
+}
+
+/// A process model in volts (or V per SI unit) scaled by `1/k` into SI units (or relative).
+fn process(model: &ProcessModel, k: f64) -> ErrorProcess {
+    match *model {
+        ProcessModel::RandomWalk {
+            driving_noise_per_sqrt_s,
+        }
+        | ProcessModel::RandomRamp {
+            driving_noise_per_sqrt_s,
+            ..
+        } => ErrorProcess::RandomWalk {
+            density_per_sqrt_s: driving_noise_per_sqrt_s / k,
+        },
+        ProcessModel::GaussMarkov {
+            sigma,
+            correlation_time_s,
+        } => ErrorProcess::GaussMarkov {
+            sigma: sigma / k,
+            correlation_time_s,
+        },
+    }
+}
+
+/// The channel with the largest white noise, whose figures the filter then assumes for every
+/// axis (the filter's noise is per sensor type, not per axis).
+fn worst(axes: &[AxisFigures]) -> Option<AxisFigures> {
+    axes.iter()
+        .copied()
+        .max_by(|a, b| a.white_noise_si.total_cmp(&b.white_noise_si))
+}
+
+/// Angular rate and specific force in the body frame from one sample's channel voltages
+/// (`volts[i]` for channel `i`) with the nominal calibration `x = (U − b_nom)/k_nom`, summed
+/// along each channel's signed axis. A missing axis (the reduced set) reads 0. `None` if a
+/// used voltage is not finite.
+pub fn nominal_rates(channels: &[Channel], volts: &[f64]) -> Option<ImuData> {
+    let mut rate = Vector3::zeros();
+    let mut force = Vector3::zeros();
+    for channel in channels {
+        let (c, target) = match &channel.role {
+            ChannelRole::Gyro(c) => (c, &mut rate),
+            ChannelRole::Accelerometer(c) => (c, &mut force),
+            _ => continue,
+        };
+        let u = *volts.get(channel.index)?;
+        if !u.is_finite() {
+            return None;
+        }
+        let x = c.nominal_quantity_si(u);
+        *target += Vector3::from(c.axis_unit_body()) * x;
+    }
+    Some(ImuData::Rates {
+        rate_body_radps: rate,
+        specific_force_body_mps2: force,
+    })
+}
