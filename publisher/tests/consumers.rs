@@ -33,9 +33,11 @@ fn thirty_two_consumers_with_one_stuck_the_others_get_everything() {
     wait_health(&node, "32 consumers connected", |h| {
         h.consumers == CONSUMERS as u32
     });
-    feed.send(nav(0));
+    let warm = warm_up(&mut feed, &node);
+    const SYNC: u64 = 1_000_000;
+    feed.send(nav(SYNC));
     for c in &mut consumers {
-        assert_eq!(c.json()["board_time_us"], 0);
+        c.json_until(SYNC);
     }
     // Consumer 0 stops reading altogether (SIGSTOP): its queue fills and overflows.
     consumers[0].signal(libc::SIGSTOP);
@@ -67,7 +69,7 @@ fn thirty_two_consumers_with_one_stuck_the_others_get_everything() {
     assert_eq!(first["missed"], marker - BUFFER);
     assert_eq!(resumed.len() as u64, BUFFER);
     let health = wait_health(&node, "health after the run", |h| {
-        h.nav_received == marker + 1
+        h.nav_received == warm + marker + 1
     });
     assert_eq!(
         health.nav_missed, 0,
@@ -89,31 +91,45 @@ fn consumers_killed_while_holding_samples_are_cleaned_up() {
     let publisher = publisher(&prefix, &["--stale-ms", "600000", "--max-consumers", "32"]);
     let node = node(&prefix);
     wait_connected(&node);
+    let warm = warm_up(&mut feed, &node);
+    // A consumer that stays through it all, and paces the feed: each solution is sent once
+    // the one before has come through, so nothing can pile up however the host schedules.
+    let mut witness = tap(&prefix, &[]);
+    witness.json();
     let mut marker = 0;
+    let mut send = |feed: &mut NavFeed, witness: &mut Proc| {
+        marker += 1;
+        feed.send(nav(marker));
+        let seen = witness.json_until(marker);
+        assert_eq!(
+            seen.len(),
+            1,
+            "the witness lost or repeated poses: {seen:?}"
+        );
+        assert_eq!(seen[0]["missed"], 0);
+        marker
+    };
     for _ in 0..ROUNDS {
         let mut holder = Proc::spawn(TAP, &["--prefix", &prefix, "--hold", "4"]);
         assert_eq!(holder.line(), "connected");
         let held = loop {
-            marker += 1;
-            feed.send(nav(marker));
-            if let Some(line) = holder.line_within(Duration::from_millis(20)) {
+            send(&mut feed, &mut witness);
+            if let Some(line) = holder.line_within(Duration::from_millis(5)) {
                 break line;
             }
         };
         assert_eq!(held, "holding 4");
         holder.kill9();
     }
-    let mut consumer = tap(&prefix, &["--count", "2"]);
-    consumer.json();
-    marker += 1;
-    feed.send(nav(marker));
-    let last = consumer.json_until(marker);
-    assert_eq!(last.last().unwrap()["missed"], 0);
-    let (ok, err) = consumer.finish();
+    let last = send(&mut feed, &mut witness);
+    drop(witness);
+    let mut late = tap(&prefix, &["--count", "1"]);
+    assert_eq!(late.json()["board_time_us"], last, "a consumer still joins");
+    let (ok, err) = late.finish();
     assert!(ok, "{err}");
     // The store is written on the publisher's tick: wait for a snapshot after the last pose.
     let health = wait_health(&node, "the dead consumers gone", |h| {
-        h.consumers == 0 && h.nav_received == marker
+        h.consumers == 0 && h.nav_received == warm + last
     });
     assert_eq!(health.nav_missed, 0);
     assert_eq!(health.nav_rejected, 0);

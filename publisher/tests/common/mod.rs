@@ -37,6 +37,8 @@ pub fn unique_prefix(tag: &str) -> String {
 
 /// The iceoryx2 configuration of a prefix.
 pub fn iox(prefix: &str) -> Config {
+    // iceoryx2 warns when it cleans up after the processes the tests kill: expected here.
+    set_log_level(LogLevel::Error);
     iceoryx2_config(&Iceoryx2Config::default(), Some(prefix)).unwrap()
 }
 
@@ -101,8 +103,8 @@ impl NavFeed {
         }
     }
 
-    /// Sends `nav` stamped with the next seq and the current host time.
-    pub fn send(&mut self, mut nav: NavSolution) {
+    /// Sends `nav` stamped with the next seq and the current host time (returned).
+    pub fn send(&mut self, mut nav: NavSolution) -> u64 {
         nav.header.seq = self.seq;
         self.seq += 1;
         let now = monotonic_now_ns();
@@ -110,6 +112,7 @@ impl NavFeed {
         nav.header.publish_host_time_ns = now;
         self.publisher.send_copy(nav).unwrap();
         self.notifier.notify().unwrap();
+        now
     }
 }
 
@@ -262,20 +265,22 @@ pub fn wait_health(
     mut done: impl FnMut(&PublisherHealth) -> bool,
 ) -> PublisherHealth {
     let mut store: Option<StoreReader> = None;
-    let mut last = PublisherHealth::default();
-    ins_tests::pty::wait_for(what, || {
+    let mut last = None;
+    let start = std::time::Instant::now();
+    while start.elapsed() < GIVE_UP {
         if store.is_none() {
             store = StoreReader::open(node, ins_publisher::store::DEFAULT_STORE_SERVICE).ok();
         }
-        match &store {
-            Some(s) => {
-                last = s.publisher_health();
-                done(&last)
+        if let Some(s) = &store {
+            let health = s.publisher_health();
+            if done(&health) {
+                return health;
             }
-            None => false,
+            last = Some(health);
         }
-    });
-    last
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    panic!("gave up waiting for {what}; last publisher health: {last:#?}");
 }
 
 /// Waits until the publisher has opened the estimator's service.
@@ -283,4 +288,30 @@ pub fn wait_connected(node: &Node<ipc::Service>) {
     wait_health(node, "the publisher to open the navigation service", |h| {
         h.status & ins_publisher::store::PUBLISHER_STATUS_NAV_CONNECTED != 0
     });
+}
+
+/// Sends `nav(0)` until the publisher has received one and returns how many it received: a
+/// solution sent in the instant the two ends connect may not arrive, and one lost before any
+/// other leaves no sequence gap to count. Counting tests start after this.
+pub fn warm_up(feed: &mut NavFeed, node: &Node<ipc::Service>) -> u64 {
+    let start = std::time::Instant::now();
+    let mut store = None;
+    while start.elapsed() < GIVE_UP {
+        let sent_ns = feed.send(nav(0));
+        // The store is written on the publisher's tick (at most 100 ms): a snapshot that has
+        // this very solution as its latest counts everything sent so far.
+        for _ in 0..30 {
+            std::thread::sleep(Duration::from_millis(10));
+            if store.is_none() {
+                store = StoreReader::open(node, ins_publisher::store::DEFAULT_STORE_SERVICE).ok();
+            }
+            if let Some(s) = &store {
+                let h = s.publisher_health();
+                if h.last_pose_host_time_ns == sent_ns {
+                    return h.nav_received;
+                }
+            }
+        }
+    }
+    panic!("the publisher never received a solution");
 }
