@@ -344,13 +344,16 @@ fn errno_of(e: &std::io::Error) -> i32 {
     e.raw_os_error().unwrap_or(0)
 }
 
-/// Reads from a raw descriptor without blocking.
-fn read_fd(fd: RawFd, buf: &mut [u8]) -> ReadOutcome {
+/// Reads from a raw tty descriptor without blocking. `revents` is what poll reported: a tty
+/// whose VMIN is 0 reads 0 bytes when it merely has nothing, so 0 means the end only together
+/// with a hang-up or an error.
+fn read_fd(fd: RawFd, buf: &mut [u8], revents: i16) -> ReadOutcome {
     // SAFETY: `buf` is valid for writes of `buf.len()` bytes for the call's duration and `fd`
     // is an open descriptor owned by the caller's port.
     let n = unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) };
     match usize::try_from(n) {
-        Ok(0) => ReadOutcome::Lost(0),
+        Ok(0) if revents & (libc::POLLHUP | libc::POLLERR) != 0 => ReadOutcome::Lost(0),
+        Ok(0) => ReadOutcome::Nothing,
         Ok(n) => ReadOutcome::Data(n.min(buf.len()), monotonic_now_ns()),
         Err(_) => {
             let e = std::io::Error::last_os_error();
@@ -414,9 +417,9 @@ impl SerialInput {
         }
     }
 
-    fn read(&mut self, buf: &mut [u8]) -> ReadOutcome {
+    fn read(&mut self, buf: &mut [u8], revents: i16) -> ReadOutcome {
         match self.fd() {
-            Some(fd) => read_fd(fd, buf),
+            Some(fd) => read_fd(fd, buf, revents),
             None => ReadOutcome::Nothing,
         }
     }
@@ -713,10 +716,10 @@ impl Live {
             let ready = unsafe { libc::poll(fds.as_mut_ptr(), 2, timeout_ms) };
             if ready > 0 {
                 if fds[0].revents != 0 {
-                    self.read_dsp(&mut buf, pipeline, outputs);
+                    self.read_dsp(&mut buf, fds[0].revents, pipeline, outputs);
                 }
                 if fds[1].revents != 0 {
-                    self.read_gnss(&mut buf, pipeline, outputs);
+                    self.read_gnss(&mut buf, fds[1].revents, pipeline, outputs);
                 }
             }
             let now = monotonic_now_ns();
@@ -750,8 +753,14 @@ impl Live {
         Ok(())
     }
 
-    fn read_dsp(&mut self, buf: &mut [u8], pipeline: &mut Pipeline, outputs: &mut Outputs) {
-        match self.dsp.read(buf) {
+    fn read_dsp(
+        &mut self,
+        buf: &mut [u8],
+        revents: i16,
+        pipeline: &mut Pipeline,
+        outputs: &mut Outputs,
+    ) {
+        match self.dsp.read(buf, revents) {
             ReadOutcome::Data(n, rx) => {
                 let bytes = buf.get(..n).unwrap_or_default();
                 if let Some(recorder) = &mut self.recorder {
@@ -771,9 +780,15 @@ impl Live {
         }
     }
 
-    fn read_gnss(&mut self, buf: &mut [u8], pipeline: &mut Pipeline, outputs: &mut Outputs) {
+    fn read_gnss(
+        &mut self,
+        buf: &mut [u8],
+        revents: i16,
+        pipeline: &mut Pipeline,
+        outputs: &mut Outputs,
+    ) {
         let outcome = match &mut self.gnss {
-            GnssInput::Serial(s) => s.read(buf),
+            GnssInput::Serial(s) => s.read(buf, revents),
             GnssInput::Gpsd(g) => g.read(buf),
             GnssInput::None => ReadOutcome::Nothing,
         };
