@@ -142,8 +142,8 @@ impl Sink for Outputs {
 /// Runs until `stop` is set (or a replay ends). Errors are setup failures; everything that
 /// goes wrong with the inputs afterwards is handled, counted and logged.
 pub fn run(options: &Options, stop: &AtomicBool) -> Result<()> {
-    let config = Config::load(&options.config)
-        .with_context(|| format!("cannot load the configuration {}", options.config.display()))?;
+    // The error names the file and the reason already.
+    let config = Config::load(&options.config).map_err(|e| anyhow::anyhow!("{e}"))?;
     for warning in config.warnings() {
         tracing::warn!("configuration: {warning}");
     }
@@ -215,6 +215,7 @@ struct Summary {
     dsp_lost: u64,
     dsp_discarded: u64,
     nmea_rejected: u64,
+    notices_dropped: u64,
 }
 
 impl Summary {
@@ -230,6 +231,7 @@ impl Summary {
             dsp_lost: d.lost_frames,
             dsp_discarded: d.bytes_discarded,
             nmea_rejected,
+            notices_dropped: pipeline.notices_dropped(),
         };
         if now.dsp_rejected != self.dsp_rejected
             || now.dsp_lost != self.dsp_lost
@@ -251,6 +253,12 @@ impl Summary {
                 d.version_errors,
                 d.malformed_frames,
                 d.duplicate_frames
+            );
+        }
+        if pipeline.notices_dropped() != self.notices_dropped {
+            tracing::warn!(
+                "{} notices (clock restarts, BOARD_INFO changes) came too fast to log",
+                pipeline.notices_dropped() - self.notices_dropped
             );
         }
         if now.nmea_rejected != self.nmea_rejected {
