@@ -58,12 +58,12 @@ pub const MAX_PREFIX_BYTES: usize = 32;
 #[derive(Debug, Clone, Error)]
 pub enum IpcError {
     /// The iceoryx2 configuration file could not be loaded.
-    #[error("iceoryx2 configuration file {path}: {source:?}")]
+    #[error("iceoryx2 configuration file {path}: {reason:?}")]
     ConfigFile {
         /// The file named in `[iceoryx2] config_file`.
         path: String,
         /// iceoryx2's reason.
-        source: ConfigCreationError,
+        reason: ConfigCreationError,
     },
     /// A prefix, node name, service name or path is not one iceoryx2 accepts.
     #[error("{what} {value:?} is not valid for iceoryx2: {reason}")]
@@ -76,61 +76,61 @@ pub enum IpcError {
         reason: String,
     },
     /// The node could not be created.
-    #[error("creating iceoryx2 node {name:?}: {source:?}")]
+    #[error("creating iceoryx2 node {name:?}: {reason:?}")]
     Node {
         /// Node name.
         name: String,
         /// iceoryx2's reason.
-        source: NodeCreationFailure,
+        reason: NodeCreationFailure,
     },
     /// The publish-subscribe service could not be opened or created (for example another
     /// process created it with smaller limits or another payload type).
-    #[error("publish-subscribe service {service:?}: {source:?}")]
+    #[error("publish-subscribe service {service:?}: {reason:?}")]
     PublishSubscribe {
         /// Service name.
         service: String,
         /// iceoryx2's reason.
-        source: PublishSubscribeOpenOrCreateError,
+        reason: PublishSubscribeOpenOrCreateError,
     },
     /// The event service of the same name could not be opened or created.
-    #[error("event service {service:?}: {source:?}")]
+    #[error("event service {service:?}: {reason:?}")]
     Event {
         /// Service name.
         service: String,
         /// iceoryx2's reason.
-        source: EventOpenOrCreateError,
+        reason: EventOpenOrCreateError,
     },
     /// The publisher could not be created (typically: a live process already publishes).
-    #[error("publisher on {service:?}: {source:?}")]
+    #[error("publisher on {service:?}: {reason:?}")]
     Publisher {
         /// Service name.
         service: String,
         /// iceoryx2's reason.
-        source: PublisherCreateError,
+        reason: PublisherCreateError,
     },
     /// The subscriber could not be created.
-    #[error("subscriber on {service:?}: {source:?}")]
+    #[error("subscriber on {service:?}: {reason:?}")]
     Subscriber {
         /// Service name.
         service: String,
         /// iceoryx2's reason.
-        source: SubscriberCreateError,
+        reason: SubscriberCreateError,
     },
     /// The notifier could not be created.
-    #[error("notifier on {service:?}: {source:?}")]
+    #[error("notifier on {service:?}: {reason:?}")]
     Notifier {
         /// Service name.
         service: String,
         /// iceoryx2's reason.
-        source: NotifierCreateError,
+        reason: NotifierCreateError,
     },
     /// The listener could not be created.
-    #[error("listener on {service:?}: {source:?}")]
+    #[error("listener on {service:?}: {reason:?}")]
     Listener {
         /// Service name.
         service: String,
         /// iceoryx2's reason.
-        source: ListenerCreateError,
+        reason: ListenerCreateError,
     },
 }
 
@@ -205,9 +205,9 @@ pub fn iceoryx2_config(
             let shown = path.display().to_string();
             let file_path = FilePath::new(path.as_os_str().as_bytes())
                 .map_err(|e| invalid("config file path", &shown, e))?;
-            Config::from_file(&file_path).map_err(|source| IpcError::ConfigFile {
+            Config::from_file(&file_path).map_err(|reason| IpcError::ConfigFile {
                 path: shown,
-                source,
+                reason,
             })?
         }
         None => Config::global_config().clone(),
@@ -268,9 +268,9 @@ pub fn create_node(config: &Config, node_name: &str) -> Result<Node<ipc::Service
         .config(config)
         .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
-        .map_err(|source| IpcError::Node {
+        .map_err(|reason| IpcError::Node {
             name: node_name.to_owned(),
-            source,
+            reason,
         })?;
     let cleanup = node.try_cleanup_dead_nodes();
     if cleanup.cleanups > 0 {
@@ -340,9 +340,9 @@ fn services<T: Message>(
         .max_nodes(limits.max_nodes)
         .enable_safe_overflow(true)
         .open_or_create()
-        .map_err(|source| IpcError::PublishSubscribe {
+        .map_err(|reason| IpcError::PublishSubscribe {
             service: name.to_owned(),
-            source,
+            reason,
         })?;
     let event = node
         .service_builder(&service)
@@ -351,9 +351,9 @@ fn services<T: Message>(
         .max_listeners(limits.max_subscribers)
         .max_nodes(limits.max_nodes)
         .open_or_create()
-        .map_err(|source| IpcError::Event {
+        .map_err(|reason| IpcError::Event {
             service: name.to_owned(),
-            source,
+            reason,
         })?;
     Ok(PortFactories { pubsub, event })
 }
@@ -389,17 +389,17 @@ impl<T: Message> Sender<T> {
             .pubsub
             .publisher_builder()
             .create()
-            .map_err(|source| IpcError::Publisher {
+            .map_err(|reason| IpcError::Publisher {
                 service: name.to_owned(),
-                source,
+                reason,
             })?;
         let notifier = services
             .event
             .notifier_builder()
             .create()
-            .map_err(|source| IpcError::Notifier {
+            .map_err(|reason| IpcError::Notifier {
                 service: name.to_owned(),
-                source,
+                reason,
             })?;
         Ok(Self {
             publisher,
@@ -496,17 +496,17 @@ impl<T: Message> Receiver<T> {
             .subscriber_builder()
             .buffer_size(limits.subscriber_buffer_size)
             .create()
-            .map_err(|source| IpcError::Subscriber {
+            .map_err(|reason| IpcError::Subscriber {
                 service: name.to_owned(),
-                source,
+                reason,
             })?;
         let listener = services
             .event
             .listener_builder()
             .create()
-            .map_err(|source| IpcError::Listener {
+            .map_err(|reason| IpcError::Listener {
                 service: name.to_owned(),
-                source,
+                reason,
             })?;
         Ok(Self {
             subscriber,
