@@ -234,3 +234,25 @@ proptest! {
         prop_assert_ne!(a, b);
     }
 }
+
+#[test]
+fn an_iceoryx2_config_file_is_read_and_the_override_still_wins() {
+    let dir = std::env::temp_dir().join(unique_test_prefix("cfgfile"));
+    std::fs::create_dir_all(&dir).unwrap();
+    let path = dir.join("iceoryx2.toml");
+    std::fs::write(&path, "[global]\nprefix = \"fromtoml\"\n").unwrap();
+    let cfg = Iceoryx2Config {
+        config_file: Some(path),
+        ..Iceoryx2Config::default()
+    };
+    let config = iceoryx2_config(&cfg, None).unwrap();
+    assert_eq!(config.global.prefix.to_string(), "fromtoml");
+    let config = iceoryx2_config(&cfg, Some("over")).unwrap();
+    assert_eq!(config.global.prefix.to_string(), "over");
+    std::fs::write(dir.join("iceoryx2.toml"), "[global\nnot toml").unwrap();
+    assert!(matches!(
+        iceoryx2_config(&cfg, None),
+        Err(IpcError::ConfigFile { .. })
+    ));
+    std::fs::remove_dir_all(dir).unwrap();
+}
