@@ -196,3 +196,43 @@ fn a_crashed_run_leaves_nothing_that_blocks_the_next() {
     assert!(ok, "{log}");
     assert!(!log.contains("ERROR"), "{log}");
 }
+
+/// Files of iceoryx2 with `prefix`, in shared memory and in its runtime directory.
+fn iceoryx2_files(prefix: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    let mut scan = |dir: &std::path::Path| {
+        for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let path = entry.path();
+            if path.is_dir() {
+                continue;
+            }
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if name.starts_with(prefix) {
+                found.push(path.display().to_string());
+            }
+        }
+    };
+    scan(std::path::Path::new("/dev/shm"));
+    for sub in ["", "services", "nodes"] {
+        scan(&std::path::Path::new("/tmp/iceoryx2").join(sub));
+    }
+    found
+}
+
+#[test]
+fn a_clean_stop_releases_its_shared_memory() {
+    let dir = TempDir::new("release");
+    let config = config_file(&dir, &[]);
+    let prefix = unique_test_prefix("release");
+    let missing = dir.path("nothing-here");
+    let acq = Acquisition::spawn(&config, &prefix, &["--dsp-port", missing.to_str().unwrap()]);
+    ins_tests::pty::wait_for("its services", || iceoryx2_files(&prefix).len() >= 6);
+    let (ok, log) = acq.terminate();
+    assert!(ok, "{log}");
+    // Left: only iceoryx2's 16-byte counter of node ids for the prefix, kept by design.
+    let left = iceoryx2_files(&prefix);
+    assert!(left.iter().all(|f| f.ends_with(".global_mgmt")), "{left:?}");
+    for f in left {
+        let _ = std::fs::remove_file(f);
+    }
+}
