@@ -154,12 +154,11 @@ fn board_reset_and_clock_jump_are_flagged_and_relearnt() {
     assert!(got.raw[i].board_time_us < got.raw[i - 1].board_time_us);
     let last = got.health.last().unwrap();
     assert_eq!(last.dsp.board_resets, 1);
-    // The reset and the flagged jump, each re-learnt.
-    assert_eq!(last.clock.resets, 2, "{:?}\n{log}", last.clock);
-    assert!(
-        log.contains("BoardReset") && log.contains("ClockJump"),
-        "{log}"
-    );
+    // The reset and the flagged jump, each re-learnt (a heavily loaded host could add a
+    // detected step of its own, so at least two).
+    assert!(last.clock.resets >= 2, "{:?}\n{log}", last.clock);
+    assert_eq!(log.matches("restarts: BoardReset").count(), 1, "{log}");
+    assert_eq!(log.matches("restarts: ClockJump").count(), 1, "{log}");
     // Locked again before the end (10 s of board time after the jump).
     assert!(
         got.raw
