@@ -209,6 +209,7 @@ pub struct ErrorStateFilter {
     accumulated_s: f64,
     noise: ImuNoise,
     sensor: SensorErrors,
+    frozen: [bool; N],
     /// Covariance elements repaired (negative or non-finite variances, asymmetry beyond
     /// rounding).
     pub covariance_repairs: u64,
@@ -225,6 +226,10 @@ pub struct StepInput<'a> {
     pub specific_force_body_mps2: Vector3<f64>,
     /// Step length, s.
     pub dt_s: f64,
+    /// 1 for each body axis whose specific force an accelerometer measures, 0 for one that is
+    /// synthesised from the estimated attitude (the reduced set): an attitude error makes a
+    /// velocity error only through measured axes, `F_vφ = C·diag(m)·Cᵀ·[f^n×]`.
+    pub measured_accel_axes: Vector3<f64>,
     /// Extra attitude and velocity noise variance for this step (saturated samples), rad²
     /// and m²/s².
     pub extra_variance: (f64, f64),
@@ -240,6 +245,7 @@ impl ErrorStateFilter {
             accumulated_s: 0.0,
             noise,
             sensor,
+            frozen: [false; N],
             covariance_repairs: 0,
         };
         filter.freeze_fixed_states();
@@ -296,7 +302,8 @@ impl ErrorStateFilter {
         let mut f_vr = Matrix3::zeros();
         f_vr[(2, 2)] = 2.0 * gravity / (rm_h * rn_h).sqrt();
         let f_vv = -skew(&(2.0 * w_ie + w_en));
-        let f_vphi = skew(&f_ned);
+        let f_vphi =
+            c * Matrix3::from_diagonal(&step.measured_accel_axes) * c.transpose() * skew(&f_ned);
         let f_phiphi = -skew(&w_in);
         let mut f_phiv = Matrix3::zeros();
         f_phiv[(0, 1)] = 1.0 / rn_h;
@@ -345,7 +352,9 @@ impl ErrorStateFilter {
             self.q_diag[VEL + k] += vrw2 * dt + extra_vel;
             self.q_diag[ATT + k] += arw2 * dt + extra_att;
             for (index, process) in processes {
-                self.q_diag[index + k] += process.noise_density() * dt;
+                if !self.frozen[index + k] {
+                    self.q_diag[index + k] += process.noise_density() * dt;
+                }
             }
         }
         self.accumulated_s += dt;
@@ -433,12 +442,24 @@ impl ErrorStateFilter {
         ];
         for (index, process) in processes {
             if process == ErrorProcess::Fixed {
-                for i in index..index + 3 {
-                    self.p.row_mut(i).fill(0.0);
-                    self.p.column_mut(i).fill(0.0);
-                }
+                self.frozen[index..index + 3].fill(true);
             }
         }
+        for i in 0..N {
+            if self.frozen[i] {
+                self.p.row_mut(i).fill(0.0);
+                self.p.column_mut(i).fill(0.0);
+            }
+        }
+    }
+
+    /// Holds error state `i` at its value from now on (variance and noise zero): for an axis
+    /// that has no sensor.
+    pub fn freeze(&mut self, i: usize) {
+        if let Some(frozen) = self.frozen.get_mut(i) {
+            *frozen = true;
+        }
+        self.freeze_fixed_states();
     }
 
     fn symmetrise(&mut self) {
@@ -539,6 +560,7 @@ mod tests {
             rate_body_radps: Vector3::new(0.01, -0.02, 0.3),
             specific_force_body_mps2: Vector3::new(1.0, 0.5, -9.8),
             dt_s: 0.005,
+            measured_accel_axes: Vector3::repeat(1.0),
             extra_variance: (0.0, 0.0),
         };
         for _ in 0..10 {

@@ -266,7 +266,7 @@ impl NavigatorConfig {
                 max_rate_std_radps: 0.5 * deg,
                 max_accel_std_mps2: 0.1,
                 max_mean_rate_radps: 1.0 * deg,
-                max_mean_horizontal_accel_mps2: 0.3,
+                max_mean_horizontal_accel_mps2: 0.05,
                 max_gnss_speed_mps: 0.3,
                 max_estimated_speed_mps: 0.5,
             },
@@ -466,6 +466,7 @@ pub struct Navigator {
     last_gnss_speed: Option<(f64, f64)>,
     motion: Option<MotionFix>,
     next_constraint_s: f64,
+    next_zero_rate_s: f64,
     last_gnss_fused_s: Option<f64>,
     last_position_fix_s: Option<f64>,
     gnss_rejected_since_s: Option<f64>,
@@ -500,8 +501,19 @@ impl Navigator {
             q_nav_from_body: UnitQuaternion::identity(),
         };
         let capacity = ((config.fixed_delay_horizon_s * MAX_IMU_RATE_HZ).ceil() as usize).max(4);
-        let filter =
+        let mut filter =
             ErrorStateFilter::new(Covariance::zeros(), config.noise, SensorErrors::default());
+        if config.reduced_set {
+            // No accelerometers across the vehicle: nothing to estimate for them.
+            for i in [
+                ACCEL_BIAS + 1,
+                ACCEL_BIAS + 2,
+                ACCEL_SCALE + 1,
+                ACCEL_SCALE + 2,
+            ] {
+                filter.freeze(i);
+            }
+        }
         Some(Self {
             gate_1,
             gate_2,
@@ -523,6 +535,7 @@ impl Navigator {
             last_gnss_speed: None,
             motion: None,
             next_constraint_s: f64::NEG_INFINITY,
+            next_zero_rate_s: f64::NEG_INFINITY,
             last_gnss_fused_s: None,
             last_position_fix_s: None,
             gnss_rejected_since_s: None,
@@ -850,10 +863,18 @@ impl Navigator {
         if extra != (0.0, 0.0) {
             self.saturated_until_s = sample.time_s + 1.0;
         }
+        // With the reduced set the synthesised axes follow the estimated attitude: an attitude
+        // error makes a velocity error only through the measured axis.
+        let measured_accel_axes = if self.config.reduced_set {
+            Vector3::x()
+        } else {
+            Vector3::repeat(1.0)
+        };
         self.filter.accumulate(&StepInput {
             nav: &nav,
             rate_body_radps: rate,
             specific_force_body_mps2: force,
+            measured_accel_axes,
             dt_s: dt,
             extra_variance: extra,
         });
@@ -864,7 +885,7 @@ impl Navigator {
             self.next_constraint_s = sample.time_s + self.config.constraint_interval_s;
             if self.standstill {
                 self.zero_velocity_update();
-            } else if self.config.vehicle_constraint {
+            } else if self.config.vehicle_constraint && self.phase == Phase::Navigating {
                 self.constraint_update();
             }
         }
@@ -887,10 +908,17 @@ impl Navigator {
         } else {
             Vector3::zeros()
         };
-        // Before alignment the gyro offsets are not known yet (a MEMS gyro's can be degrees
-        // per second): only the variances can tell rest then.
+        // The gyro offsets may not be known yet (a MEMS gyro's can be degrees per second, and
+        // it takes rest to learn them): the mean rate may differ from the Earth's by what the
+        // filter does not know of them, and before alignment only the variances tell rest.
+        let p = self.filter.covariance();
+        let bias_sigma = (GYRO_BIAS..GYRO_BIAS + 3)
+            .map(|i| p[(i, i)])
+            .fold(0.0, f64::max)
+            .max(0.0)
+            .sqrt();
         let mean_rate = if aligned {
-            (self.rate_stats.mean - earth_body).abs().max()
+            ((self.rate_stats.mean - earth_body).abs().max() - 3.0 * bias_sigma).max(0.0)
         } else {
             0.0
         };
@@ -1021,7 +1049,15 @@ impl Navigator {
                 self.align_in_motion(fix, time_s);
                 return;
             }
-            Phase::AwaitingHeading => self.try_heading_from_gnss(fix, time_s),
+            Phase::AwaitingHeading => {
+                self.try_heading_from_gnss(fix, time_s);
+                // Moving with a placeholder heading held at zero variance, the velocity and
+                // position predictions are wrong in a way the covariance does not know:
+                // updates then would pour the heading error into tilt and biases.
+                if self.phase == Phase::AwaitingHeading && !self.standstill {
+                    return;
+                }
+            }
             Phase::Navigating => {}
         }
         self.filter.flush();
@@ -1217,9 +1253,16 @@ impl Navigator {
                 return;
             }
         }
-        if self.config.noise.gyro_bias == eskf::ErrorProcess::Fixed {
+        // One zero-rate update per detector window: the window's mean is what is measured,
+        // and updates within one window would count the same samples again.
+        if self.config.noise.gyro_bias == eskf::ErrorProcess::Fixed
+            || self
+                .filter_time_s
+                .is_some_and(|t| t < self.next_zero_rate_s)
+        {
             return;
         }
+        self.next_zero_rate_s = self.filter_time_s.unwrap_or(0.0) + self.config.standstill.window_s;
         let nav = *self.strapdown.state();
         let earth_body = nav.q_nav_from_body.inverse() * earth::earth_rate_ned_radps(nav.lat_rad);
         // The mean corrected rate over the window: its residual is the bias still owed.
@@ -1229,12 +1272,13 @@ impl Navigator {
         let r =
             SMatrix::<f64, 3, 3>::from_diagonal_element(self.config.zero_rate_sigma_radps.powi(2));
         let mut nav_mut = nav;
+        let bias_before = self.filter.sensor_errors().gyro_bias_radps;
         if let UpdateOutcome::Accepted { .. } =
             self.filter.update(&mut nav_mut, &z, &h, &r, f64::INFINITY)
         {
             self.counters.zero_rate_updates += 1;
-            // The window's mean was measured with the old correction; shift it by what changed.
-            self.rate_stats.mean -= z;
+            // The window's mean was taken with the old correction; shift it by what changed.
+            self.rate_stats.mean -= self.filter.sensor_errors().gyro_bias_radps - bias_before;
             self.apply(nav_mut);
         }
     }

@@ -1,20 +1,37 @@
-//! The strapdown step allocates nothing: a counting global allocator in its own test binary
-//! (so no other test's allocations are counted).
+//! The per-sample paths allocate nothing: a global allocator that counts the calls of each
+//! thread (so that tests running beside each other do not see each other's).
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 use std::alloc::{GlobalAlloc, Layout, System};
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::cell::Cell;
 
+use ins_estimator::earth;
+use ins_estimator::navigator::{
+    GnssPosition, GnssSample, GnssVelocity, ImuData, ImuSample, Navigator, NavigatorConfig,
+};
 use ins_estimator::strapdown::{NavState, Strapdown};
 use nalgebra::{UnitQuaternion, Vector3};
 
 struct Counting;
 
-static ALLOCATIONS: AtomicUsize = AtomicUsize::new(0);
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn count() {
+    // `try_with`: during thread teardown the counter may be gone; nothing to count then.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
 
 // SAFETY: forwards to the system allocator unchanged; only counts the calls.
 unsafe impl GlobalAlloc for Counting {
     unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: the caller upholds `alloc`'s contract, which is passed on as is.
         unsafe { System.alloc(layout) }
     }
@@ -25,7 +42,7 @@ unsafe impl GlobalAlloc for Counting {
     }
 
     unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
-        ALLOCATIONS.fetch_add(1, Ordering::SeqCst);
+        count();
         // SAFETY: the caller upholds `realloc`'s contract, which is passed on as is.
         unsafe { System.realloc(ptr, layout, new_size) }
     }
@@ -45,7 +62,7 @@ fn steps_do_not_allocate() {
     });
     let rate = Vector3::new(0.01, -0.02, 0.1);
     let force = Vector3::new(0.3, 0.5, -9.8);
-    let before = ALLOCATIONS.load(Ordering::SeqCst);
+    let before = allocations();
     for k in 0..1_000 {
         let ok = if k < 500 {
             strapdown.step_rates(rate, force, 0.01)
@@ -56,9 +73,68 @@ fn steps_do_not_allocate() {
         let refused = strapdown.step_rates(rate, force, f64::NAN);
         assert!(ok.is_ok() && refused.is_err());
     }
-    let after = ALLOCATIONS.load(Ordering::SeqCst);
+    let after = allocations();
     assert_eq!(after - before, 0);
     // The counter counts: an allocation here is seen.
     let boxed = std::hint::black_box(Box::new(1_u64));
-    assert!(ALLOCATIONS.load(Ordering::SeqCst) > after, "{boxed}");
+    assert!(allocations() > after, "{boxed}");
+}
+
+/// Rest, then GNSS claiming motion: levelling, heading from the course, constraint, GNSS,
+/// zero-velocity and odometer updates, rejections and resets, the delay queue and the output
+/// predictor, all in the measured stretch.
+#[test]
+fn navigator_samples_and_fixes_do_not_allocate() {
+    let lat = 0.8;
+    let mut config = NavigatorConfig::typical_mems();
+    config.fixed_delay_horizon_s = 0.3;
+    let mut navigator = Navigator::new(config).unwrap();
+    let attitude = UnitQuaternion::from_euler_angles(0.01, -0.02, 0.4);
+    let body_from_nav = attitude.inverse();
+    let data = ImuData::Rates {
+        rate_body_radps: body_from_nav * earth::earth_rate_ned_radps(lat),
+        specific_force_body_mps2: body_from_nav * -earth::gravity_ned_mps2(lat, 0.0),
+    };
+    let mut step = |k: u64, speed_mps: f64| {
+        let t = k as f64 * 0.01;
+        if k % 100 == 0 {
+            navigator.push_gnss(GnssSample {
+                time_s: t,
+                position: Some(GnssPosition {
+                    lat_rad: lat,
+                    lon_rad: 0.1,
+                    height_m: 0.0,
+                    sigma_ned_m: None,
+                }),
+                velocity: Some(GnssVelocity {
+                    vel_ned_mps: Vector3::new(speed_mps, 0.0, 0.0),
+                    has_down: false,
+                    sigma_ned_mps: None,
+                }),
+            });
+        }
+        navigator.push_imu(&ImuSample {
+            time_s: t,
+            data,
+            saturated_mask: if k % 500 == 0 { 0b100 } else { 0 },
+        });
+        if k % 50 == 0 {
+            navigator.push_odometer_speed(speed_mps);
+        }
+        std::hint::black_box(navigator.current_solution());
+    };
+    for k in 0..2_000 {
+        step(k, 0.0);
+    }
+    let before = allocations();
+    for k in 2_000..8_000 {
+        step(k, 10.0);
+    }
+    assert_eq!(allocations() - before, 0);
+    let counters = navigator.counters();
+    assert!(counters.gnss_position_accepted > 0 && counters.zero_velocity_updates > 0);
+    assert!(
+        counters.constraint_updates > 0 || counters.gnss_velocity_rejected > 0,
+        "{counters:?}"
+    );
 }

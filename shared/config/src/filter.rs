@@ -58,7 +58,9 @@ pub struct FilterConfig {
     /// also fires during steady cruising.
     pub standstill_max_mean_rate_dps: f64,
     /// Standstill needs the mean horizontal specific force (local-level frame) below this,
-    /// m/s²; default 0.3. Variance alone also fires during constant braking.
+    /// m/s²; default 0.05. Variance alone also fires during constant braking, and a gentle start
+    /// (a scale train's 0.25 m/s²) would pass a looser limit, with the zero-velocity updates then
+    /// holding the speed at zero.
     pub standstill_max_mean_horizontal_accel_mps2: f64,
     /// Standstill needs the GNSS speed, when there is a fix, below this, m/s; default 0.3.
     pub standstill_max_gnss_speed_mps: f64,
@@ -99,7 +101,7 @@ impl Default for FilterConfig {
             standstill_max_rate_std_dps: 0.5,
             standstill_max_accel_std_mps2: 0.1,
             standstill_max_mean_rate_dps: 1.0,
-            standstill_max_mean_horizontal_accel_mps2: 0.3,
+            standstill_max_mean_horizontal_accel_mps2: 0.05,
             standstill_max_gnss_speed_mps: 0.3,
             zero_velocity_sigma_mps: 0.02,
             zero_rate_sigma_dps: 0.1,
