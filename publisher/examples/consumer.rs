@@ -47,7 +47,8 @@ fn run() -> Result<(), Box<dyn std::error::Error>> {
     };
     let mut client = PoseClient::connect(&config, &options)?;
     let mut printed = 0;
-    while count.is_none_or(|n| printed < n) && !client.termination_requested() {
+    // Ctrl-C ends the program (no handler is installed here).
+    while count.is_none_or(|n| printed < n) {
         let Some(pose) = client.next(Duration::from_secs(1))? else {
             continue;
         };

@@ -9,12 +9,11 @@
 //! let config = iceoryx2_config(&ins_config::Iceoryx2Config::default(), None)?;
 //! let options = ClientOptions { rate_hz: Some(10.0), ..ClientOptions::default() };
 //! let mut client = PoseClient::connect(&config, &options)?;
-//! while !client.termination_requested() {
+//! loop {
 //!     if let Some(pose) = client.next(Duration::from_secs(1))? {
 //!         println!("lat {} rad, missed {}", pose.lat_rad, client.stats().missed);
 //!     }
 //! }
-//! # Ok(())
 //! # }
 //! ```
 //!
@@ -125,7 +124,7 @@ impl PoseClient {
             None => RateDecimator::every(),
             Some(hz) => RateDecimator::at_rate_hz(hz).ok_or(ClientError::Rate(hz))?,
         };
-        let node = create_node(config, &options.node_name)?;
+        let node = create_node(config, &options.node_name).map_err(IpcError::from)?;
         let input =
             Input::open(&node, &options.pose_service, options.buffer).map_err(|e| match e {
                 IpcError::NoService(name) => ClientError::NotRunning(name),
@@ -143,8 +142,10 @@ impl PoseClient {
         })
     }
 
-    /// Waits at most `timeout` for the next pose due at the chosen rate; `None` if none came.
-    /// Poses come in the order published.
+    /// Waits at most `timeout` for the next pose due at the chosen rate; `None` if none came,
+    /// or early if a signal interrupted the wait (so that the caller can check its own
+    /// termination flag: iceoryx2's signal handling is off, see `ins_ipc`). Poses come in the
+    /// order published.
     pub fn next(&mut self, timeout: Duration) -> Result<Option<NavSolution>, ClientError> {
         let deadline = Instant::now().checked_add(timeout);
         loop {
@@ -164,12 +165,14 @@ impl PoseClient {
                 Some(d) => d.saturating_duration_since(Instant::now()),
                 None => Duration::from_secs(86_400),
             };
-            if remaining.is_zero() || self.termination_requested() {
+            if remaining.is_zero() {
                 return Ok(None);
             }
             // A pose sent between the last receive and this wait left its event pending, so
             // the wait returns at once: nothing is slept through.
-            self.input.wait(remaining)?;
+            if !self.input.wait(remaining)? {
+                return Ok(None);
+            }
         }
     }
 
@@ -203,11 +206,6 @@ impl PoseClient {
             })?,
         };
         Ok(self.store.insert(store))
-    }
-
-    /// `true` once SIGINT or SIGTERM arrived (iceoryx2 handles them for the process).
-    pub fn termination_requested(&self) -> bool {
-        self.node.wait(Duration::ZERO).is_err()
     }
 
     /// The client's iceoryx2 node.

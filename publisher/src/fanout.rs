@@ -4,14 +4,14 @@
 //! after crashed consumers.
 
 use core::time::Duration;
-use std::sync::atomic::Ordering;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use iceoryx2::prelude::*;
 use iceoryx2::waitset::WaitSetRunResult;
 use ins_messages::{EstimatorHealth, NavSolution};
 use thiserror::Error;
 
-use crate::ipc::{Input, IpcError};
+use crate::ipc::{Input, IpcError, monotonic_now_ns};
 use crate::nmea_sink::NmeaSink;
 use crate::pose::{POSE_STATUS_STALE, PoseLimits, PoseOutput};
 use crate::sampling::{RateDecimator, SeqTracker};
@@ -20,7 +20,6 @@ use crate::store::{
     Calibration, PUBLISHER_STATUS_NAV_CONNECTED, PUBLISHER_STATUS_NAV_SEEN,
     PUBLISHER_STATUS_NMEA_ENABLED, PUBLISHER_STATUS_STALE, PublisherHealth, StoreWriter,
 };
-use crate::time::monotonic_now_ns;
 
 /// Default staleness timeout without a configuration file, ns.
 pub const DEFAULT_STALE_TIMEOUT_NS: u64 = 500_000_000;
@@ -36,8 +35,9 @@ pub const MIN_STALE_TIMEOUT_NS: u64 = 50_000_000;
 /// How often dead iceoryx2 nodes (crashed consumers) are looked for.
 const CLEANUP_INTERVAL_NS: u64 = 1_000_000_000;
 
-/// Samples the publisher's subscriber to the estimator queues at most.
-const NAV_BUFFER: usize = 16;
+/// Samples the publisher's subscriber to the estimator queues at most (less if the service
+/// allows less): slack for a publisher descheduled for a while.
+const INPUT_BUFFER: usize = 256;
 
 /// What the publisher process reads and writes.
 #[derive(Debug, Clone, PartialEq)]
@@ -179,18 +179,20 @@ fn try_open<T: ins_messages::Message>(
     node: &Node<ipc::Service>,
     name: &str,
 ) -> Result<Option<Input<T>>, IpcError> {
-    match Input::open(node, name, NAV_BUFFER) {
+    match Input::open(node, name, INPUT_BUFFER) {
         Ok(input) => Ok(Some(input)),
         Err(IpcError::NoService(_)) => Ok(None),
         Err(e) => Err(e),
     }
 }
 
-/// Runs the publisher on `node` until SIGINT or SIGTERM (`Ok`) or a failure.
+/// Runs the publisher on `node` until `stop` is set (`Ok`; looked at on every tick, so within
+/// [`FanoutSettings::tick`]) or a failure.
 pub fn run(
     node: &Node<ipc::Service>,
     settings: &FanoutSettings,
     nmea: Option<NmeaSink>,
+    stop: &AtomicBool,
 ) -> Result<(), FanoutError> {
     let nmea_rate = match settings.nmea_rate_hz {
         None => RateDecimator::every(),
@@ -227,54 +229,58 @@ pub fn run(
             health = try_open(node, &settings.estimator_health_service)?;
         }
         let all_open = nav.is_some() && health.is_some();
-        let outcome = wait_loop(
-            node,
-            settings,
-            &mut state,
-            nav.as_ref(),
-            health.as_ref(),
+        let inputs = Inputs {
+            nav: nav.as_ref(),
+            health: health.as_ref(),
             all_open,
-        )?;
-        match outcome {
-            // Re-entered to open the inputs that were missing.
-            WaitSetRunResult::StopRequest => {}
-            WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => {
-                tracing::info!("publisher stopping");
-                return Ok(());
-            }
-            WaitSetRunResult::AllEventsHandled => {}
+        };
+        if wait_loop(node, settings, &mut state, &inputs, stop)? {
+            tracing::info!("publisher stopping");
+            return Ok(());
         }
     }
 }
 
-/// One WaitSet over the open inputs and the tick. Returns `StopRequest` on a tick while an
-/// input is missing, so that the caller can try to open it.
+/// The inputs open so far.
+struct Inputs<'a> {
+    nav: Option<&'a Input<NavSolution>>,
+    health: Option<&'a Input<EstimatorHealth>>,
+    all_open: bool,
+}
+
+/// One WaitSet over the open inputs and the tick. Returns `true` when `stop` is set, `false`
+/// on a tick while an input is missing, so that the caller can try to open it.
 fn wait_loop(
     node: &Node<ipc::Service>,
     settings: &FanoutSettings,
     state: &mut State,
-    nav: Option<&Input<NavSolution>>,
-    health: Option<&Input<EstimatorHealth>>,
-    all_open: bool,
-) -> Result<WaitSetRunResult, FanoutError> {
+    inputs: &Inputs<'_>,
+    stop: &AtomicBool,
+) -> Result<bool, FanoutError> {
+    // iceoryx2's signal handling off here too: a handler of its own would replace the
+    // process's (ctrlc) and swallow SIGTERM.
     let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
         .create::<ipc::Service>()
         .map_err(|e| IpcError::iceoryx2("create waitset", e))?;
     let tick = waitset
         .attach_interval(settings.tick())
         .map_err(|e| IpcError::iceoryx2("attach tick", e))?;
-    let nav_guard = nav
+    let nav_guard = inputs
+        .nav
         .map(|n| waitset.attach_notification(n.listener()))
         .transpose()
         .map_err(|e| IpcError::iceoryx2("attach navigation listener", e))?;
-    let health_guard = health
+    let health_guard = inputs
+        .health
         .map(|h| waitset.attach_notification(h.listener()))
         .transpose()
         .map_err(|e| IpcError::iceoryx2("attach health listener", e))?;
     let mut failure: Option<IpcError> = None;
+    let mut terminate = false;
     let result = waitset.wait_and_process(|id| {
         let mut step = || -> Result<CallbackProgression, IpcError> {
-            if let (Some(input), Some(guard)) = (nav, &nav_guard) {
+            if let (Some(input), Some(guard)) = (inputs.nav, &nav_guard) {
                 if id.has_event_from(guard) {
                     let mut failed = None;
                     let drained = input.drain(|n| {
@@ -288,7 +294,7 @@ fn wait_loop(
                     }
                 }
             }
-            if let (Some(input), Some(guard)) = (health, &health_guard) {
+            if let (Some(input), Some(guard)) = (inputs.health, &health_guard) {
                 if id.has_event_from(guard) {
                     let store = &state.store;
                     input.drain(|h| store.set_estimator_health(*h))?;
@@ -297,8 +303,12 @@ fn wait_loop(
             let now_ns = monotonic_now_ns();
             state.housekeeping(node, now_ns)?;
             if id.has_event_from(&tick) {
-                state.write_health(nav.is_some(), now_ns);
-                if !all_open {
+                state.write_health(inputs.nav.is_some(), now_ns);
+                if stop.load(Ordering::Relaxed) {
+                    terminate = true;
+                    return Ok(CallbackProgression::Stop);
+                }
+                if !inputs.all_open {
                     return Ok(CallbackProgression::Stop);
                 }
             }
@@ -315,5 +325,8 @@ fn wait_loop(
     if let Some(e) = failure {
         return Err(e.into());
     }
-    result.map_err(|e| IpcError::iceoryx2("wait", e).into())
+    match result.map_err(|e| IpcError::iceoryx2("wait", e))? {
+        WaitSetRunResult::TerminationRequest | WaitSetRunResult::Interrupt => Ok(true),
+        WaitSetRunResult::StopRequest | WaitSetRunResult::AllEventsHandled => Ok(terminate),
+    }
 }

@@ -1,9 +1,9 @@
-//! iceoryx2 set-up shared by the publisher process, the client library and `ins-tap`: the
-//! configuration (installation file or prefix), the node (with dead-node cleanup), and the
-//! typed pair of a publish-subscribe port and an event port of the same service name.
-//!
-//! The shared crate `ins-ipc` was not there when this was written; this module keeps to its
-//! intended API (`iceoryx2_config`, `create_node`) so that switching is a rename.
+//! iceoryx2 set-up of the publisher process, the client library and `ins-tap`. The
+//! configuration and the node come from the shared crate `ins-ipc` (re-exported here so that
+//! an application needs only this crate); [`Input`] adds what `ins_ipc::Receiver` does not
+//! do: open a service *without* creating it or requiring limits of it (its owner fixed them;
+//! [`IpcError::NoService`] until the owner is up), with a subscriber queue of a chosen length,
+//! and one-at-a-time reception for in-order delivery.
 
 use core::time::Duration;
 
@@ -12,31 +12,21 @@ use iceoryx2::port::subscriber::Subscriber;
 use iceoryx2::prelude::*;
 use iceoryx2::service::builder::event::EventOpenError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenError;
-use ins_config::Iceoryx2Config;
 use ins_messages::{Message, MessageError};
 use thiserror::Error;
 
-/// Why the iceoryx2 configuration, node or a port could not be set up. The source is
-/// iceoryx2's error, rendered, since its error types differ per operation and carry no data.
+pub use ins_ipc::{create_node, iceoryx2_config, monotonic_now_ns, unique_test_prefix};
+
+/// Why a service or port of this crate could not be set up or used. iceoryx2's errors are
+/// rendered, since their types differ per operation.
 #[derive(Debug, Error)]
 pub enum IpcError {
-    /// The iceoryx2 configuration file could not be read.
-    #[error("iceoryx2 configuration file {path}: {reason}")]
-    ConfigFile {
-        /// The file named by `iceoryx2.config_file`.
-        path: String,
-        /// iceoryx2's error.
-        reason: String,
-    },
-    /// The prefix is not a valid file name part.
-    #[error("iceoryx2 prefix {0:?} is not usable (1 to 32 of A-Z a-z 0-9 _ - .)")]
-    Prefix(String),
+    /// The configuration or the node (from `ins-ipc`).
+    #[error(transparent)]
+    Setup(#[from] ins_ipc::IpcError),
     /// A service name is not valid for iceoryx2.
     #[error("service name {0:?} is not valid for iceoryx2")]
     ServiceName(String),
-    /// A node name is not valid for iceoryx2.
-    #[error("node name {0:?} is not valid for iceoryx2")]
-    NodeName(String),
     /// The service does not exist (yet): its owner has not created it.
     #[error("service {0:?} does not exist (yet)")]
     NoService(String),
@@ -58,54 +48,6 @@ impl IpcError {
             reason: format!("{error:?}"),
         }
     }
-}
-
-/// The iceoryx2 configuration: from the installation's `iceoryx2.config_file` if set, else
-/// iceoryx2's defaults; then `prefix_override`, or else `iceoryx2.prefix`, as `global.prefix`.
-pub fn iceoryx2_config(
-    cfg: &Iceoryx2Config,
-    prefix_override: Option<&str>,
-) -> Result<Config, IpcError> {
-    let mut config = match &cfg.config_file {
-        Some(path) => {
-            let text = path.to_string_lossy();
-            let file_path = FilePath::new(text.as_bytes()).map_err(|e| IpcError::ConfigFile {
-                path: text.to_string(),
-                reason: format!("{e:?}"),
-            })?;
-            Config::from_file(&file_path).map_err(|e| IpcError::ConfigFile {
-                path: text.to_string(),
-                reason: format!("{e:?}"),
-            })?
-        }
-        None => Config::default(),
-    };
-    if let Some(prefix) = prefix_override.or(cfg.prefix.as_deref()) {
-        config.global.prefix =
-            FileName::new(prefix.as_bytes()).map_err(|_| IpcError::Prefix(prefix.to_owned()))?;
-    }
-    Ok(config)
-}
-
-/// A node named `node_name` on `config`, after removing what dead nodes (crashed processes)
-/// left behind, so that a crashed earlier run blocks nothing. iceoryx2's own signal handling
-/// is kept: a process waiting on a WaitSet returns on SIGINT and SIGTERM.
-pub fn create_node(config: &Config, node_name: &str) -> Result<Node<ipc::Service>, IpcError> {
-    let name = NodeName::new(node_name).map_err(|_| IpcError::NodeName(node_name.to_owned()))?;
-    let node = NodeBuilder::new()
-        .name(&name)
-        .config(config)
-        .create::<ipc::Service>()
-        .map_err(|e| IpcError::iceoryx2("create node", e))?;
-    let cleanup = node.try_cleanup_dead_nodes();
-    if cleanup.cleanups > 0 || cleanup.failed_cleanups > 0 {
-        tracing::info!(
-            removed = cleanup.cleanups,
-            failed = cleanup.failed_cleanups,
-            "removed what dead iceoryx2 nodes left behind"
-        );
-    }
-    Ok(node)
 }
 
 /// A service name, checked.
@@ -217,11 +159,12 @@ impl<T: Message> Input<T> {
         }))
     }
 
-    /// Waits for an event for at most `timeout`. A signal (SIGCONT after a stop, SIGINT) ends
-    /// the wait early without an error: the caller looks again and checks for termination.
-    pub fn wait(&self, timeout: Duration) -> Result<(), IpcError> {
+    /// Waits for an event for at most `timeout`; `false` if a signal ended the wait early
+    /// (SIGCONT after a stop, SIGINT), so that the caller can check its termination flag.
+    pub fn wait(&self, timeout: Duration) -> Result<bool, IpcError> {
         match self.listener.timed_wait(|_| {}, timeout) {
-            Ok(_) | Err(ListenerWaitError::InterruptSignal) => Ok(()),
+            Ok(_) => Ok(true),
+            Err(ListenerWaitError::InterruptSignal) => Ok(false),
             Err(e) => Err(IpcError::iceoryx2("wait", e)),
         }
     }

@@ -26,4 +26,3 @@ pub mod sampling;
 pub mod staleness;
 pub mod store;
 pub mod tap;
-pub mod time;

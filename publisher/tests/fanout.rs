@@ -49,6 +49,9 @@ fn the_pose_goes_stale_when_the_estimator_stops_and_recovers() {
     let node = node(&prefix);
     wait_connected(&node);
     let mut consumer = tap(&prefix, &[]);
+    // Connected before the pose is sent, so that it sees the fresh pose before the stale one
+    // however late it starts.
+    wait_health(&node, "the consumer connected", |h| h.consumers == 1);
     feed.send(nav(1));
     let fresh = consumer.json_until(1);
     assert_eq!(fresh.last().unwrap()["stale"], false);

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 use clap::Parser;
@@ -115,7 +117,13 @@ fn start(args: &Args) -> anyhow::Result<()> {
             NmeaSink::open(path, args.nmea_baud, options)
         })
         .transpose()?;
+    // SIGINT and SIGTERM set a flag the loop looks at on its tick (iceoryx2's own signal
+    // handling is off, as in every process of the daemon).
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .context("installing the signal handler")?;
     let node = create_node(&iox_config, "ins-publisher")?;
-    run(&node, &settings, nmea)?;
+    run(&node, &settings, nmea, &stop)?;
     Ok(())
 }

@@ -5,16 +5,17 @@ use core::time::Duration;
 use std::io::Write;
 use std::path::PathBuf;
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 use clap::{Parser, ValueEnum};
 use ins_config::{Config, Iceoryx2Config};
 use ins_publisher::client::{ClientOptions, PoseClient};
-use ins_publisher::ipc::{Input, create_node, iceoryx2_config, service_name};
+use ins_publisher::ipc::{Input, create_node, iceoryx2_config, monotonic_now_ns, service_name};
 use ins_publisher::pose::{CONSUMER_MAX_BORROWED, DEFAULT_POSE_SERVICE};
 use ins_publisher::store::DEFAULT_STORE_SERVICE;
 use ins_publisher::tap::{RateMeter, TapFormat, TapRow, format_row, header};
-use ins_publisher::time::monotonic_now_ns;
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
 enum Format {
@@ -82,8 +83,18 @@ fn iceoryx2(args: &Args) -> anyhow::Result<iceoryx2::config::Config> {
 
 fn run(args: &Args) -> anyhow::Result<()> {
     let config = iceoryx2(args)?;
+    // SIGINT and SIGTERM set a flag looked at between poses (iceoryx2's own handling is off,
+    // as in every process of the daemon).
+    let stop = Arc::new(AtomicBool::new(false));
+    let (stop_tx, stop_rx) = std::sync::mpsc::sync_channel(1);
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || {
+        flag.store(true, Ordering::Relaxed);
+        let _ = stop_tx.try_send(());
+    })
+    .context("installing the signal handler")?;
     if let Some(n) = args.hold {
-        return hold(&config, args, usize::from(n));
+        return hold(&config, args, usize::from(n), &stop_rx);
     }
     let options = ClientOptions {
         pose_service: args.pose_service.clone(),
@@ -106,16 +117,18 @@ fn run(args: &Args) -> anyhow::Result<()> {
     let mut rate = RateMeter::default();
     let mut stdout = std::io::stdout().lock();
     let mut printed = 0_u64;
-    while args.count.is_none_or(|n| printed < n) {
-        if client.termination_requested() {
-            break;
-        }
-        let Some(pose) = client.next(timeout.unwrap_or(Duration::from_secs(1)))? else {
+    let mut last_pose = std::time::Instant::now();
+    while args.count.is_none_or(|n| printed < n) && !stop.load(Ordering::Relaxed) {
+        // Short waits, so that a signal the wait did not see is seen within one.
+        let Some(pose) = client.next(Duration::from_millis(200))? else {
             if let Some(t) = timeout {
-                anyhow::bail!("no pose for {:.1} s", t.as_secs_f64());
+                if last_pose.elapsed() >= t {
+                    anyhow::bail!("no pose for {:.1} s", t.as_secs_f64());
+                }
             }
             continue;
         };
+        last_pose = std::time::Instant::now();
         let row = TapRow::new(
             &pose,
             monotonic_now_ns(),
@@ -133,8 +146,13 @@ fn run(args: &Args) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// `--hold`: borrows `n` poses and keeps them until SIGINT/SIGTERM or SIGKILL.
-fn hold(config: &iceoryx2::config::Config, args: &Args, n: usize) -> anyhow::Result<()> {
+/// `--hold`: borrows `n` poses and keeps them until SIGINT/SIGTERM (`stop`) or SIGKILL.
+fn hold(
+    config: &iceoryx2::config::Config,
+    args: &Args,
+    n: usize,
+    stop: &std::sync::mpsc::Receiver<()>,
+) -> anyhow::Result<()> {
     let n = n.min(CONSUMER_MAX_BORROWED);
     let node = create_node(config, "ins-tap-hold")?;
     let name = service_name(&args.pose_service)?;
@@ -156,16 +174,19 @@ fn hold(config: &iceoryx2::config::Config, args: &Args, n: usize) -> anyhow::Res
     while held.len() < n {
         match subscriber.receive() {
             Ok(Some(sample)) => held.push(sample),
-            Ok(None) => events.wait(Duration::from_secs(1))?,
+            Ok(None) => {
+                events.wait(Duration::from_millis(200))?;
+            }
             Err(e) => anyhow::bail!("receive: {e:?}"),
         }
-        if node.wait(Duration::ZERO).is_err() {
+        if stop.try_recv().is_ok() {
             return Ok(());
         }
     }
     writeln!(stdout, "holding {}", held.len())?;
     stdout.flush()?;
-    while node.wait(Duration::from_secs(1)).is_ok() {}
+    // Blocks until a signal: the samples stay borrowed all that time.
+    let _ = stop.recv();
     drop(held);
     Ok(())
 }

@@ -6,7 +6,6 @@
 
 use std::io::{BufRead, BufReader};
 use std::process::{Child, Command, Stdio};
-use std::sync::atomic::{AtomicU32, Ordering};
 use std::sync::mpsc::{Receiver, RecvTimeoutError, channel};
 use std::time::Duration;
 
@@ -18,21 +17,15 @@ use ins_messages::{
     MESSAGE_KIND_NAV_SOLUTION, MessageHeader, NAV_STATUS_ALIGNED, NAV_STATUS_GNSS_AIDED,
     NAV_STATUS_HEADING_VALID, NAV_STATUS_POSITION_VALID, NavSolution,
 };
-use ins_publisher::ipc::{create_node, iceoryx2_config};
+use ins_publisher::ipc::{create_node, iceoryx2_config, monotonic_now_ns};
 use ins_publisher::store::{PublisherHealth, StoreReader};
-use ins_publisher::time::monotonic_now_ns;
 
 /// Longest wait for anything a test expects; only a broken build gets there.
 pub const GIVE_UP: Duration = Duration::from_secs(30);
 
-/// A prefix no other test (or run) uses: pid, counter, time.
+/// A prefix no other test (or run) uses.
 pub fn unique_prefix(tag: &str) -> String {
-    static COUNTER: AtomicU32 = AtomicU32::new(0);
-    let n = COUNTER.fetch_add(1, Ordering::Relaxed);
-    let nanos = monotonic_now_ns() % 1_000_000;
-    let mut p = format!("ip{}_{n}_{nanos}_{tag}", std::process::id());
-    p.truncate(32);
-    p
+    ins_publisher::ipc::unique_test_prefix(tag)
 }
 
 /// The iceoryx2 configuration of a prefix.
