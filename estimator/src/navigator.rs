@@ -431,7 +431,6 @@ enum Phase {
 #[derive(Debug, Clone, Copy)]
 struct MotionFix {
     time_s: f64,
-    position: Option<GnssPosition>,
     velocity_ne_mps: Option<(f64, f64)>,
     /// Sums of corrected specific force and rate since this fix, and their time.
     force_sum: Vector3<f64>,
@@ -465,6 +464,8 @@ pub struct Navigator {
     standstill: bool,
     last_gnss_speed: Option<(f64, f64)>,
     motion: Option<MotionFix>,
+    /// Time and position of the previous fix with one, for a course from positions.
+    previous_fix: Option<(f64, GnssPosition)>,
     next_constraint_s: f64,
     next_zero_rate_s: f64,
     last_gnss_fused_s: Option<f64>,
@@ -534,6 +535,7 @@ impl Navigator {
             standstill: false,
             last_gnss_speed: None,
             motion: None,
+            previous_fix: None,
             next_constraint_s: f64::NEG_INFINITY,
             next_zero_rate_s: f64::NEG_INFINITY,
             last_gnss_fused_s: None,
@@ -917,7 +919,9 @@ impl Navigator {
             .fold(0.0, f64::max)
             .max(0.0)
             .sqrt();
-        let mean_rate = if aligned {
+        // Until the heading is known the filter has had only rest to learn the biases from,
+        // so the mean rate is only tested once navigating.
+        let mean_rate = if self.phase == Phase::Navigating {
             ((self.rate_stats.mean - earth_body).abs().max() - 3.0 * bias_sigma).max(0.0)
         } else {
             0.0
@@ -937,9 +941,18 @@ impl Navigator {
         // stop in a long outage) was tried and let smooth cruising in an outage pass as a stop,
         // which is far worse than a missed stop.
         let slow = !aligned || nav.vel_ned_mps.norm() <= cfg.max_estimated_speed_mps;
+        // A noisy sensor at a high rate is never as quiet as the configured limits: allow
+        // twice its own white noise at this rate (density × √(rate/2)).
+        let band = (0.5 / dt).sqrt();
+        let max_rate_std = cfg
+            .max_rate_std_radps
+            .max(2.0 * self.config.noise.gyro_arw_rad_per_sqrt_s * band);
+        let max_accel_std = cfg
+            .max_accel_std_mps2
+            .max(2.0 * self.config.noise.accel_vrw_mps_per_sqrt_s * band);
         self.standstill = self.rate_stats.full(cfg.window_s)
-            && self.rate_stats.max_std() <= cfg.max_rate_std_radps
-            && self.force_stats.max_std() <= cfg.max_accel_std_mps2
+            && self.rate_stats.max_std() <= max_rate_std
+            && self.force_stats.max_std() <= max_accel_std
             && mean_rate <= cfg.max_mean_rate_radps
             && horizontal_force <= cfg.max_mean_horizontal_accel_mps2
             && gnss_still
@@ -1038,6 +1051,13 @@ impl Navigator {
     }
 
     fn fuse_gnss(&mut self, fix: &GnssSample, time_s: f64) {
+        self.use_gnss(fix, time_s);
+        if let Some(p) = fix.position {
+            self.previous_fix = Some((fix.time_s, p));
+        }
+    }
+
+    fn use_gnss(&mut self, fix: &GnssSample, time_s: f64) {
         if let Some(v) = fix.velocity {
             self.last_gnss_speed = Some((fix.time_s, v.vel_ned_mps.x.hypot(v.vel_ned_mps.y)));
         }
@@ -1352,16 +1372,16 @@ impl Navigator {
     /// Course over ground, speed and velocity sigma from a fix (or from the previous fix's
     /// position when the receiver gives no velocity), when the speed suffices.
     fn course_from(&self, fix: &GnssSample) -> Option<(f64, f64, f64)> {
-        let (vn, ve, sigma) = match (fix.velocity, self.motion) {
+        let (vn, ve, sigma) = match (fix.velocity, self.previous_fix) {
             (Some(v), _) => (
                 v.vel_ned_mps.x,
                 v.vel_ned_mps.y,
                 v.sigma_ned_mps
                     .map_or(self.config.gnss_velocity_sigma_mps, |s| s.x.max(s.y)),
             ),
-            (None, Some(previous)) => {
-                let (p0, p1) = (previous.position?, fix.position?);
-                let dt = fix.time_s - previous.time_s;
+            (None, Some((previous_s, p0))) => {
+                let p1 = fix.position?;
+                let dt = fix.time_s - previous_s;
                 if !(dt > 0.0 && dt <= 2.0) {
                     return None;
                 }
@@ -1398,7 +1418,6 @@ impl Navigator {
         let velocity_ne = fix.velocity.map(|v| (v.vel_ned_mps.x, v.vel_ned_mps.y));
         let previous = self.motion.replace(MotionFix {
             time_s: fix.time_s,
-            position: fix.position,
             velocity_ne_mps: velocity_ne,
             force_sum: Vector3::zeros(),
             rate_sum: Vector3::zeros(),
@@ -1410,11 +1429,7 @@ impl Navigator {
         if previous.sum_s <= 0.0 || self.standstill {
             return;
         }
-        let saved_motion = self.motion;
-        self.motion = Some(previous);
-        let course = self.course_from(fix);
-        self.motion = saved_motion;
-        let Some((course_rad, speed, sigma)) = course else {
+        let Some((course_rad, speed, sigma)) = self.course_from(fix) else {
             return;
         };
         let dt = fix.time_s - previous.time_s;

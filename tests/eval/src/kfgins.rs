@@ -319,3 +319,37 @@ fn write_csv_row(out: &mut dyn Write, s: &Solution) -> std::io::Result<()> {
         s.status
     )
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn configuration_is_checked() {
+        let ok = KfginsConfig::from_toml_str(
+            "lever_arm_body_m = [0.1, 0.0, -1.0]\n[imu]\narw_deg_per_sqrt_h = 0.2\n",
+        )
+        .unwrap();
+        assert_eq!(ok.imu.arw_deg_per_sqrt_h, 0.2);
+        assert_eq!(
+            ok.imu.vrw_mps_per_sqrt_h,
+            ImuFigures::default().vrw_mps_per_sqrt_h
+        );
+        let nav = ok.navigator_config();
+        assert!((nav.noise.gyro_arw_rad_per_sqrt_s - 0.2_f64.to_radians() / 60.0).abs() < 1e-15);
+        assert_eq!(nav.fixed_delay_horizon_s, 0.0);
+        for bad in [
+            "unknown_key = 1\n",
+            "[imu]\narw_deg_per_sqrt_h = -1.0\n",
+            "[imu]\ncorrelation_time_h = 0.0\n",
+            "gnss_gate_probability = 1.0\n",
+            "lever_arm_body_m = [0.0, 1e9, 0.0]\n",
+            "[imu]\ngyro_scale_std_ppm = nan\n",
+        ] {
+            assert!(
+                KfginsConfig::from_toml_str(bad).is_err(),
+                "accepted {bad:?}"
+            );
+        }
+    }
+}
