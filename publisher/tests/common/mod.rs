@@ -201,10 +201,19 @@ impl Proc {
         self.child.wait().unwrap();
     }
 
-    /// Waits for the child to exit; returns whether it succeeded, and its stderr.
+    /// Waits for the child to exit; returns whether it succeeded, and its stderr. Panics if
+    /// it does not exit (a process that ignores SIGTERM is a failure, not a hang).
     pub fn finish(mut self) -> (bool, String) {
-        let status = self.child.wait().unwrap();
-        (status.success(), self.stderr_text())
+        let start = std::time::Instant::now();
+        while start.elapsed() < GIVE_UP {
+            if let Some(status) = self.child.try_wait().unwrap() {
+                return (status.success(), self.stderr_text());
+            }
+            std::thread::sleep(Duration::from_millis(10));
+        }
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+        panic!("{} did not exit:\n{}", self.name, self.stderr_text());
     }
 
     /// SIGTERM, then wait: iceoryx2 takes it as a termination request.
