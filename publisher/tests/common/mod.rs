@@ -213,7 +213,8 @@ impl Proc {
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
-        panic!("{} did not exit:\n{}", self.name, self.stderr_text());
+        let err = self.stderr_text();
+        panic!("{} did not exit:\n{err}", self.name);
     }
 
     /// SIGTERM, then wait: iceoryx2 takes it as a termination request.
