@@ -100,7 +100,25 @@ struct State {
 }
 
 impl State {
-    fn on_nav(&mut self, nav: &NavSolution, now_ns: u64) -> Result<(), IpcError> {
+    /// Publishes a pose; a failure is counted (and logged the first time) and the publisher
+    /// carries on: the next pose may well go through, and the store says what happened.
+    fn publish(&mut self, pose: &NavSolution, extra_status: u32, now_ns: u64) {
+        let result = self.pose.publish(pose, extra_status, now_ns);
+        self.count_error(result);
+    }
+
+    /// Counts an iceoryx2 error of the pose service, logged the first time: one consumer whose
+    /// connection cannot be made must not stop the publisher for all the others.
+    fn count_error(&mut self, result: Result<(), IpcError>) {
+        if let Err(e) = result {
+            if self.health.ipc_errors == 0 {
+                tracing::error!("pose service: {e} (counted in the store from now on)");
+            }
+            self.health.ipc_errors += 1;
+        }
+    }
+
+    fn on_nav(&mut self, nav: &NavSolution, now_ns: u64) {
         let step = self.nav_seq.observe(nav.header.seq);
         self.health.nav_missed = self.health.nav_missed.saturating_add(step.missed);
         self.health.nav_received += 1;
@@ -109,7 +127,7 @@ impl State {
         if self.monitor.on_solution(now_ns) == Transition::Recovered {
             tracing::info!("navigation solution back: pose fresh again");
         }
-        self.pose.publish(nav, 0, now_ns)?;
+        self.publish(nav, 0, now_ns);
         self.last_pose = Some(*nav);
         self.store.set_calibration(Calibration::from_nav(nav));
         if let Some(nmea) = &self.nmea {
@@ -117,11 +135,10 @@ impl State {
                 nmea.offer(nav, false);
             }
         }
-        Ok(())
     }
 
     /// Staleness, connections, cleanup and the store: on every wake-up, cheap when nothing is due.
-    fn housekeeping(&mut self, node: &Node<ipc::Service>, now_ns: u64) -> Result<(), IpcError> {
+    fn housekeeping(&mut self, node: &Node<ipc::Service>, now_ns: u64) {
         if self.monitor.check(now_ns) == Transition::BecameStale {
             self.health.stale_transitions += 1;
             tracing::warn!(
@@ -129,13 +146,14 @@ impl State {
                 "no navigation solution: pose stale"
             );
             if let Some(last) = self.last_pose {
-                self.pose.publish(&last, POSE_STATUS_STALE, now_ns)?;
+                self.publish(&last, POSE_STATUS_STALE, now_ns);
                 if let Some(nmea) = &self.nmea {
                     nmea.offer(&last, true);
                 }
             }
         }
-        self.pose.update_connections()?;
+        let connected = self.pose.update_connections();
+        self.count_error(connected);
         if now_ns >= self.next_cleanup_ns {
             self.next_cleanup_ns = now_ns.saturating_add(CLEANUP_INTERVAL_NS);
             let cleanup = node.try_cleanup_dead_nodes();
@@ -144,7 +162,6 @@ impl State {
             }
             self.health.dead_node_cleanups += cleanup.cleanups;
         }
-        Ok(())
     }
 
     fn write_health(&mut self, nav_connected: bool, now_ns: u64) {
@@ -282,16 +299,8 @@ fn wait_loop(
         let mut step = || -> Result<CallbackProgression, IpcError> {
             if let (Some(input), Some(guard)) = (inputs.nav, &nav_guard) {
                 if id.has_event_from(guard) {
-                    let mut failed = None;
-                    let drained = input.drain(|n| {
-                        if failed.is_none() {
-                            failed = state.on_nav(n, monotonic_now_ns()).err();
-                        }
-                    })?;
+                    let drained = input.drain(|n| state.on_nav(n, monotonic_now_ns()))?;
                     state.health.nav_rejected += drained.rejected;
-                    if let Some(e) = failed {
-                        return Err(e);
-                    }
                 }
             }
             if let (Some(input), Some(guard)) = (inputs.health, &health_guard) {
@@ -301,7 +310,7 @@ fn wait_loop(
                 }
             }
             let now_ns = monotonic_now_ns();
-            state.housekeeping(node, now_ns)?;
+            state.housekeeping(node, now_ns);
             if id.has_event_from(&tick) {
                 state.write_health(inputs.nav.is_some(), now_ns);
                 if stop.load(Ordering::Relaxed) {

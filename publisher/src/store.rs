@@ -35,7 +35,7 @@ pub const PUBLISHER_STATUS_NAV_CONNECTED: u32 = 1 << 2;
 /// [`PublisherHealth::status`]: NMEA output is configured.
 pub const PUBLISHER_STATUS_NMEA_ENABLED: u32 = 1 << 3;
 
-/// Health of the publisher process. Type name `ins::PublisherHealth.v1`, 112 bytes; every bit
+/// Health of the publisher process. Type name `ins::PublisherHealth.v1`, 120 bytes; every bit
 /// pattern is a valid value (integers only). Times are host `CLOCK_MONOTONIC`, ns.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend)]
 #[type_name("ins::PublisherHealth.v1")]
@@ -65,6 +65,8 @@ pub struct PublisherHealth {
     pub nmea_epochs_dropped: u64,
     /// NMEA write or open errors.
     pub nmea_errors: u64,
+    /// iceoryx2 errors publishing a pose or connecting consumers (the publisher carries on).
+    pub ipc_errors: u64,
     /// Consumers connected to the pose service.
     pub consumers: u32,
     /// `PUBLISHER_STATUS_*` bits.

@@ -183,3 +183,56 @@ fn nmea_output_reads_back_with_dead_reckoning_marked() {
         Some((0.5_f64.to_degrees() * 100.0).round() / 100.0)
     );
 }
+
+#[test]
+fn ins_tap_prints_csv_and_a_table() {
+    let prefix = unique_prefix("tapfmt");
+    let mut feed = NavFeed::new(&prefix);
+    let _publisher = publisher(&prefix, &["--stale-ms", "600000"]);
+    let node = node(&prefix);
+    wait_connected(&node);
+    feed.send(nav(5));
+    wait_health(&node, "the pose published", |h| h.poses_published == 1);
+    let csv = Proc::spawn(
+        TAP,
+        &["--prefix", &prefix, "--format", "csv", "--count", "1"],
+    );
+    let table = Proc::spawn(
+        TAP,
+        &["--prefix", &prefix, "--format", "table", "--count", "1"],
+    );
+    for (mut p, sep) in [(csv, ','), (table, ' ')] {
+        let header = p.line();
+        let row = p.line();
+        let split = |l: &str| -> Vec<String> {
+            l.split(sep)
+                .filter(|f| !f.is_empty())
+                .map(str::to_owned)
+                .collect()
+        };
+        let (names, values) = (split(&header), split(&row));
+        assert_eq!(names.len(), values.len(), "{header}\n{row}");
+        let lat = names.iter().position(|n| n == "lat_deg").unwrap();
+        assert!(values[lat].starts_with("48.0000000"), "{row}");
+        let (ok, err) = p.finish();
+        assert!(ok, "{err}");
+    }
+}
+
+#[test]
+fn ins_tap_says_when_no_pose_comes() {
+    let prefix = unique_prefix("tapnone");
+    let _feed = NavFeed::new(&prefix);
+    let _publisher = publisher(&prefix, &["--stale-ms", "600000"]);
+    let node = node(&prefix);
+    wait_connected(&node);
+    let tap = Proc::spawn(TAP, &["--prefix", &prefix, "--timeout-s", "0.3"]);
+    let (ok, err) = tap.finish();
+    assert!(!ok);
+    assert!(err.contains("no pose for 0.3 s"), "{err}");
+    // And without a publisher at all, a clear error rather than a wait.
+    let alone = Proc::spawn(TAP, &["--prefix", &unique_prefix("nopub")]);
+    let (ok, err) = alone.finish();
+    assert!(!ok);
+    assert!(err.contains("is ins-publisher running"), "{err}");
+}
