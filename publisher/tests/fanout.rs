@@ -236,3 +236,53 @@ fn ins_tap_says_when_no_pose_comes() {
     assert!(!ok);
     assert!(err.contains("is ins-publisher running"), "{err}");
 }
+
+#[test]
+fn the_store_holds_the_estimator_health_and_the_calibration() {
+    use ins_messages::{EstimatorHealth, MESSAGE_KIND_ESTIMATOR_HEALTH, MessageHeader};
+    use ins_publisher::store::StoreReader;
+
+    let prefix = unique_prefix("store");
+    let mut feed = NavFeed::new(&prefix);
+    let health_node = ins_publisher::ipc::create_node(&iox(&prefix), "test-health").unwrap();
+    let mut health_out = ins_ipc::Sender::<EstimatorHealth>::create(
+        &health_node,
+        "ins/estimator/health",
+        ins_ipc::ServiceLimits::LATEST,
+    )
+    .unwrap();
+    let _publisher = publisher(&prefix, &["--stale-ms", "600000"]);
+    let node = node(&prefix);
+    wait_connected(&node);
+    let mut n = nav(9);
+    n.offset_v[2] = 0.125;
+    n.offset_sigma_v[2] = 0.01;
+    n.sensitivity_observable_mask = 0b100;
+    let sent_ns = feed.send(n);
+    let sent = EstimatorHealth {
+        header: MessageHeader::new(MESSAGE_KIND_ESTIMATOR_HEALTH),
+        samples_processed: 4242,
+        ..EstimatorHealth::default()
+    };
+    let store = StoreReader::open(&node, ins_publisher::store::DEFAULT_STORE_SERVICE).unwrap();
+    // The health service may have been opened a tick after the store: send until it is seen.
+    ins_tests::pty::wait_for("the estimator's health in the store", || {
+        health_out.publish(sent).unwrap();
+        std::thread::sleep(std::time::Duration::from_millis(20));
+        store.estimator_health().map(|h| h.samples_processed) == Some(4242)
+    });
+    let calibration = store.calibration().expect("a valid calibration");
+    assert_eq!(calibration.channel_count, 5);
+    assert_eq!(calibration.offset_v[2], 0.125);
+    assert_eq!(calibration.offset_sigma_v[2], 0.01);
+    assert_eq!(calibration.sensitivity_observable_mask, 0b100);
+    assert_eq!(calibration.host_time_ns, sent_ns);
+    // An invalid health message is not stored over the good one.
+    let mut bad = sent;
+    bad.filter_state = 200;
+    bad.samples_processed = 1;
+    health_out.publish(bad).unwrap();
+    feed.send(nav(10));
+    wait_health(&node, "the next pose", |h| h.nav_received == 2);
+    assert_eq!(store.estimator_health().unwrap().samples_processed, 4242);
+}
