@@ -233,7 +233,20 @@ impl Proc {
 
 impl Drop for Proc {
     fn drop(&mut self) {
-        // A test that failed half-way must not leave children behind.
+        // A child still running is asked to stop (so that it removes its shared memory), then
+        // killed: a test that failed half-way must not leave children behind.
+        if let Ok(None) = self.child.try_wait() {
+            if let Ok(pid) = i32::try_from(self.child.id()) {
+                // SAFETY: kill with the pid of our own child, not yet reaped; no memory touched.
+                unsafe { libc::kill(pid, libc::SIGTERM) };
+            }
+            for _ in 0..200 {
+                if let Ok(Some(_)) = self.child.try_wait() {
+                    return;
+                }
+                std::thread::sleep(Duration::from_millis(10));
+            }
+        }
         let _ = self.child.kill();
         let _ = self.child.wait();
     }
