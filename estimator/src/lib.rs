@@ -10,7 +10,10 @@
 pub mod chi2;
 pub mod earth;
 pub mod eskf;
+pub mod inputs;
 pub mod kfgins;
 pub mod navigator;
+pub mod pipeline;
+pub mod process;
 pub mod setup;
 pub mod strapdown;

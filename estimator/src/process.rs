@@ -1,0 +1,300 @@
+//! The `ins-estimator` process: one thread, one iceoryx2 WaitSet woken by the raw-sample and
+//! GNSS-fix events and by a 100 ms tick, an [`EstimatorPipeline`] in between, and the
+//! solution (with its event) and the health (once a second) out.
+//!
+//! On each wake the raw samples are drained first, into a fixed buffer, then the fixes, into
+//! the pipeline; then the buffered samples are processed in order. So a fix acquisition
+//! published before a sample is always in the pipeline before that sample (see
+//! [`crate::pipeline`] for why that makes the output deterministic).
+//!
+//! The input services are opened or created here with the limits of acquisition's, so the
+//! estimator may start first; when acquisition stops or restarts the services stay, and its
+//! new publisher connects to the subscribers already there.
+
+use core::time::Duration;
+use std::collections::VecDeque;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+
+use anyhow::{Context, Result};
+use iceoryx2::prelude::{CallbackProgression, SignalHandlingMode, WaitSetBuilder, ipc};
+use ins_config::Config;
+use ins_ipc::{Receiver, Sender, ServiceLimits, create_node, iceoryx2_config, monotonic_now_ns};
+use ins_messages::{EstimatorHealth, GnssFix, NavSolution, RawImuSample};
+
+use crate::pipeline::{EstimatorPipeline, PipelineCounters, ProcessTiming};
+
+/// Wake-up period without input: health, stop flag, input liveness.
+pub const TICK: Duration = Duration::from_millis(100);
+/// Health is published this often, ns.
+const HEALTH_PERIOD_NS: u64 = 1_000_000_000;
+/// Without a raw sample for this long the input counts as gone (health: waiting), ns.
+const INPUT_TIMEOUT_NS: u64 = 1_000_000_000;
+
+/// Optional real-time settings; each one refused is logged and the process carries on.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct RealtimeOptions {
+    /// Lock all current and future memory (`mlockall`).
+    pub mlockall: bool,
+    /// Run under `SCHED_FIFO` at this priority (1..=99).
+    pub sched_fifo: Option<i32>,
+    /// Pin the process to this CPU.
+    pub cpu: Option<usize>,
+}
+
+/// What the process was asked to do (the command line).
+#[derive(Debug, Clone)]
+pub struct Options {
+    /// The installation's configuration file.
+    pub config: PathBuf,
+    /// iceoryx2 `global.prefix`, over the configuration's.
+    pub iceoryx2_prefix: Option<String>,
+    /// Real-time settings.
+    pub realtime: RealtimeOptions,
+}
+
+/// What a run did, for the log line at the end.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq)]
+pub struct Summary {
+    /// The pipeline's counters.
+    pub counters: PipelineCounters,
+    /// Solutions published.
+    pub solutions: u64,
+    /// Publish failures (solution or health).
+    pub send_errors: u64,
+}
+
+/// Applies what `options` ask; returns the warnings for what was refused.
+pub fn apply_realtime(options: &RealtimeOptions) -> Vec<String> {
+    let mut refused = Vec::new();
+    let os_error = || std::io::Error::last_os_error();
+    if options.mlockall {
+        // SAFETY: mlockall takes flags only and touches no memory of ours.
+        if unsafe { libc::mlockall(libc::MCL_CURRENT | libc::MCL_FUTURE) } != 0 {
+            refused.push(format!("mlockall refused: {}", os_error()));
+        }
+    }
+    if let Some(priority) = options.sched_fifo {
+        let param = libc::sched_param {
+            sched_priority: priority,
+        };
+        // SAFETY: `param` is a valid sched_param for the duration of the call; pid 0 is us.
+        if unsafe { libc::sched_setscheduler(0, libc::SCHED_FIFO, &raw const param) } != 0 {
+            refused.push(format!(
+                "SCHED_FIFO priority {priority} refused: {}",
+                os_error()
+            ));
+        }
+    }
+    if let Some(cpu) = options.cpu {
+        // SAFETY: an all-zero cpu_set_t is the empty set.
+        let mut set: libc::cpu_set_t = unsafe { core::mem::zeroed() };
+        let max_cpus = 8 * core::mem::size_of::<libc::cpu_set_t>();
+        if cpu >= max_cpus {
+            refused.push(format!(
+                "CPU {cpu} refused: beyond the {max_cpus} a set holds"
+            ));
+        } else {
+            // SAFETY: `cpu` is below the set's capacity (checked above); `set` is ours.
+            unsafe { libc::CPU_SET(cpu, &mut set) };
+            let size = core::mem::size_of::<libc::cpu_set_t>();
+            // SAFETY: `set` is a valid cpu_set_t of `size` bytes; pid 0 is us.
+            if unsafe { libc::sched_setaffinity(0, size, &raw const set) } != 0 {
+                refused.push(format!("CPU affinity {cpu} refused: {}", os_error()));
+            }
+        }
+    }
+    refused
+}
+
+/// Runs until `stop` is set. Errors are setup failures; everything that goes wrong with the
+/// inputs afterwards is counted and logged.
+pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
+    let config = Config::load(&options.config)
+        .with_context(|| format!("configuration {}", options.config.display()))?;
+    for warning in apply_realtime(&options.realtime) {
+        tracing::warn!("{warning}; carrying on without it");
+    }
+    if let Some(mode) = EstimatorPipeline::mode_refused(&config) {
+        tracing::warn!(
+            ?mode,
+            "filter.mode asks for primary filters, which this version does not have yet: \
+             running with the fixed (nominal) calibration, estimator_mode says so"
+        );
+    }
+    let mut pipeline = EstimatorPipeline::new(&config)?;
+    let ipc = config.iceoryx2();
+    let iox_config = iceoryx2_config(ipc, options.iceoryx2_prefix.as_deref())?;
+    let node = create_node(&iox_config, "ins-estimator")?;
+    let names = &ipc.services;
+    let raw_in =
+        Receiver::<RawImuSample>::open_or_create(&node, &names.raw_imu, ServiceLimits::STREAM)?;
+    let fix_in =
+        Receiver::<GnssFix>::open_or_create(&node, &names.gnss_fix, ServiceLimits::STREAM)?;
+    let mut nav_out =
+        Sender::<NavSolution>::create(&node, &names.nav_solution, ServiceLimits::STREAM)?;
+    let mut health_out =
+        Sender::<EstimatorHealth>::create(&node, &names.estimator_health, ServiceLimits::LATEST)?;
+
+    let waitset = WaitSetBuilder::new()
+        .signal_handling_mode(SignalHandlingMode::Disabled)
+        .create::<ipc::Service>()
+        .map_err(|e| anyhow::anyhow!("creating the WaitSet: {e:?}"))?;
+    let tick = waitset
+        .attach_interval(TICK)
+        .map_err(|e| anyhow::anyhow!("attaching the tick: {e:?}"))?;
+    let raw_guard = waitset
+        .attach_notification(raw_in.listener())
+        .map_err(|e| anyhow::anyhow!("attaching the raw-sample listener: {e:?}"))?;
+    let fix_guard = waitset
+        .attach_notification(fix_in.listener())
+        .map_err(|e| anyhow::anyhow!("attaching the GNSS listener: {e:?}"))?;
+    tracing::info!(
+        raw = names.raw_imu,
+        gnss = names.gnss_fix,
+        nav = names.nav_solution,
+        health = names.estimator_health,
+        "estimator running"
+    );
+
+    let mut state = LoopState {
+        batch: VecDeque::with_capacity(ServiceLimits::STREAM.subscriber_buffer_size),
+        timing: ProcessTiming::default(),
+        summary: Summary::default(),
+        last_raw_ns: None,
+        next_health_ns: 0,
+        logged: PipelineCounters::default(),
+        input_live: false,
+    };
+    let mut failure: Option<anyhow::Error> = None;
+    let result = waitset.wait_and_process(|id| {
+        if id.has_event_from(&raw_guard) || id.has_event_from(&fix_guard) {
+            if let Err(e) = state.on_input(&raw_in, &fix_in, &mut pipeline, &mut nav_out) {
+                failure = Some(e);
+                return CallbackProgression::Stop;
+            }
+        }
+        if id.has_event_from(&tick) {
+            if stop.load(Ordering::Relaxed) {
+                return CallbackProgression::Stop;
+            }
+            state.on_tick(&pipeline, &mut health_out);
+        }
+        CallbackProgression::Continue
+    });
+    if let Some(e) = failure {
+        return Err(e);
+    }
+    result.map_err(|e| anyhow::anyhow!("waiting: {e:?}"))?;
+    state.summary.counters = *pipeline.counters();
+    tracing::info!(
+        solutions = state.summary.solutions,
+        send_errors = state.summary.send_errors,
+        counters = ?state.summary.counters,
+        "estimator stopping"
+    );
+    Ok(state.summary)
+}
+
+struct LoopState {
+    batch: VecDeque<RawImuSample>,
+    timing: ProcessTiming,
+    summary: Summary,
+    last_raw_ns: Option<u64>,
+    next_health_ns: u64,
+    logged: PipelineCounters,
+    input_live: bool,
+}
+
+impl LoopState {
+    fn on_input(
+        &mut self,
+        raw_in: &Receiver<RawImuSample>,
+        fix_in: &Receiver<GnssFix>,
+        pipeline: &mut EstimatorPipeline,
+        nav_out: &mut Sender<NavSolution>,
+    ) -> Result<()> {
+        // Raw samples first, then fixes: every fix published before a buffered sample is then
+        // in the pipeline before the sample is processed. A batch larger than the buffer (the
+        // subscriber's own queue size) has its oldest processed as it comes.
+        raw_in.drain(|raw| {
+            if self.batch.len() == self.batch.capacity() {
+                if let Some(oldest) = self.batch.pop_front() {
+                    self.process(&oldest, pipeline, nav_out);
+                }
+            }
+            self.batch.push_back(*raw);
+        })?;
+        fix_in.drain(|fix| {
+            // Refusals are counted by the pipeline and logged on the tick.
+            let _ = pipeline.push_fix(fix);
+        })?;
+        while let Some(raw) = self.batch.pop_front() {
+            self.process(&raw, pipeline, nav_out);
+        }
+        Ok(())
+    }
+
+    fn process(
+        &mut self,
+        raw: &RawImuSample,
+        pipeline: &mut EstimatorPipeline,
+        nav_out: &mut Sender<NavSolution>,
+    ) {
+        let start_ns = monotonic_now_ns();
+        self.last_raw_ns = Some(start_ns);
+        let solution = pipeline.push_raw(raw);
+        self.timing
+            .record_processing(monotonic_now_ns().saturating_sub(start_ns));
+        if let Ok(Some(solution)) = solution {
+            match nav_out.publish(solution) {
+                Ok(sent) => {
+                    self.summary.solutions += 1;
+                    self.timing.latency_last_ns = sent
+                        .header
+                        .publish_host_time_ns
+                        .saturating_sub(sent.header.host_time_ns);
+                }
+                Err(e) => {
+                    self.summary.send_errors += 1;
+                    tracing::debug!("publishing a solution: {e}");
+                }
+            }
+        }
+    }
+
+    fn on_tick(&mut self, pipeline: &EstimatorPipeline, health_out: &mut Sender<EstimatorHealth>) {
+        let now_ns = monotonic_now_ns();
+        let live = self
+            .last_raw_ns
+            .is_some_and(|t| now_ns.saturating_sub(t) < INPUT_TIMEOUT_NS);
+        if live != self.input_live {
+            if live {
+                tracing::info!("raw samples arriving");
+            } else if self.last_raw_ns.is_some() {
+                tracing::warn!("no raw sample for a second: waiting for acquisition");
+            }
+            self.input_live = live;
+        }
+        if now_ns < self.next_health_ns {
+            return;
+        }
+        self.next_health_ns = now_ns.saturating_add(HEALTH_PERIOD_NS);
+        let health = pipeline.health(&self.timing, live);
+        if let Err(e) = health_out.publish(health) {
+            self.summary.send_errors += 1;
+            tracing::debug!("publishing health: {e}");
+        }
+        let counters = *pipeline.counters();
+        if counters.rejected() != self.logged.rejected()
+            || counters.timeline_restarts != self.logged.timeline_restarts
+            || counters.solutions_invalid != self.logged.solutions_invalid
+        {
+            tracing::warn!(
+                ?counters,
+                "inputs refused or timeline restarted (totals since start)"
+            );
+            self.logged = counters;
+        }
+    }
+}

@@ -1,0 +1,572 @@
+//! The `ins-estimator` process over real shared memory (a prefix of its own per test): what it
+//! publishes against the library fed the same messages in-process, bit for bit; inputs in any
+//! interleaving; the input publisher restarting; hostile messages; a clean stop.
+//!
+//! The inputs are what acquisition publishes for a simulated drive: ins-sim's byte streams fed
+//! through acquisition's own pipeline (the code its process runs), then published from the test
+//! with the same services and limits acquisition uses.
+
+#![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
+
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::Duration;
+
+use iceoryx2::prelude::{Node, ipc};
+use ins_acquisition::pipeline::{Pipeline, PipelineConfig, Sink};
+use ins_config::Iceoryx2Config;
+use ins_estimator::pipeline::EstimatorPipeline;
+use ins_ipc::{Receiver, Sender, ServiceLimits, create_node, iceoryx2_config, unique_test_prefix};
+use ins_messages::{
+    EstimatorHealth, FILTER_STATE_WAITING, GNSS_VALID_BOARD_TIME, GnssFix, NAV_STATUS_GNSS_AIDED,
+    NAV_STATUS_HEADING_VALID, NAV_STATUS_UTC_VALID, NavSolution, RAW_STATUS_BOARD_INFO_KNOWN,
+    RawImuSample,
+};
+use ins_sim::engine::{RunSpec, Simulation};
+use ins_sim::faults::DspFaultPlan;
+use ins_sim::gnss::{GnssParams, NmeaFaultPlan};
+use ins_sim::output::Outputs;
+use ins_sim::scenario::Scenario;
+use ins_tests::pty::{collect, wait_for};
+use ins_wire::recording::Stream;
+
+const ESTIMATOR: &str = env!("CARGO_BIN_EXE_ins-estimator");
+const PAPER_CONFIG: &str = concat!(
+    env!("CARGO_MANIFEST_DIR"),
+    "/../deploy/config/paper-adxl05-gyrostar-16hz.toml"
+);
+/// Host time of the simulation's start, ns (any fixed value: the tests are not real time).
+const HOST_T0_NS: u64 = 1_000_000_000_000;
+
+/// One message as acquisition publishes it.
+#[derive(Debug, Clone, Copy)]
+enum Input {
+    Raw(RawImuSample),
+    Fix(GnssFix),
+}
+
+#[derive(Default)]
+struct Collect(Vec<Input>);
+
+impl Sink for Collect {
+    fn raw(&mut self, sample: &RawImuSample) {
+        self.0.push(Input::Raw(*sample));
+    }
+    fn fix(&mut self, fix: &GnssFix) {
+        self.0.push(Input::Fix(*fix));
+    }
+}
+
+/// A scratch directory with the paper's configuration (fixed calibration), removed on drop.
+struct Setup {
+    dir: PathBuf,
+    config: PathBuf,
+    prefix: String,
+}
+
+impl Setup {
+    fn new(tag: &str) -> Self {
+        let prefix = unique_test_prefix(tag);
+        let dir = std::env::temp_dir().join(format!("est-{prefix}"));
+        std::fs::create_dir_all(&dir).unwrap();
+        let text = std::fs::read_to_string(PAPER_CONFIG).unwrap().replacen(
+            "mode = \"offset+sensitivity\"",
+            "mode = \"fixed\"",
+            1,
+        );
+        assert!(text.contains("mode = \"fixed\""));
+        let config = dir.join("config.toml");
+        std::fs::write(&config, text).unwrap();
+        Self {
+            dir,
+            config,
+            prefix,
+        }
+    }
+
+    fn node(&self) -> Node<ipc::Service> {
+        let cfg = iceoryx2_config(&Iceoryx2Config::default(), Some(&self.prefix)).unwrap();
+        create_node(&cfg, "test").unwrap()
+    }
+}
+
+impl Drop for Setup {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.dir);
+    }
+}
+
+/// What acquisition publishes for `duration_s` of the urban drive (GNSS at 1 Hz), in
+/// publish order.
+fn drive(config: &Path, duration_s: f64) -> Vec<Input> {
+    let config = ins_config::Config::load(config).unwrap();
+    let mut acquisition = Pipeline::new(&PipelineConfig::from_config(&config)).unwrap();
+    let mut sim = Simulation::new(RunSpec {
+        scenario: Scenario::builtin("urban").unwrap(),
+        gnss: Some(GnssParams::from_config(config.gnss())),
+        config,
+        duration_s,
+        seed: 7,
+        dsp_faults: DspFaultPlan::parse("").unwrap(),
+        nmea_faults: NmeaFaultPlan::parse("").unwrap(),
+    })
+    .unwrap();
+    let mut out = Collect::default();
+    let mut outputs = Outputs::default();
+    let mut deliver = |e: &ins_sim::output::Emission, _: &mut Outputs| {
+        let rx_ns = HOST_T0_NS + (e.rx_time_s * 1e9) as u64;
+        acquisition.poll(rx_ns, &mut out);
+        match e.stream {
+            Stream::Dsp => acquisition.dsp(&e.bytes, rx_ns, &mut out),
+            Stream::Gnss => acquisition.gnss(&e.bytes, rx_ns, &mut out),
+            Stream::Other(_) => {}
+        }
+        Ok(())
+    };
+    while sim.step(&mut outputs, &mut deliver).unwrap() {}
+    out.0
+}
+
+/// The library's solutions for `inputs` given in this order.
+fn reference(config: &Path, inputs: &[Input]) -> (Vec<NavSolution>, EstimatorPipeline) {
+    let config = ins_config::Config::load(config).unwrap();
+    let mut pipeline = EstimatorPipeline::new(&config).unwrap();
+    let mut solutions = Vec::new();
+    for input in inputs {
+        match input {
+            Input::Raw(raw) => {
+                if let Ok(Some(nav)) = pipeline.push_raw(raw) {
+                    solutions.push(nav);
+                }
+            }
+            Input::Fix(fix) => {
+                let _ = pipeline.push_fix(fix);
+            }
+        }
+    }
+    (solutions, pipeline)
+}
+
+/// A running `ins-estimator`, killed on drop if still running.
+struct Estimator {
+    child: Child,
+    stderr: Option<std::thread::JoinHandle<Vec<u8>>>,
+}
+
+impl Estimator {
+    fn spawn(setup: &Setup, args: &[&str]) -> Self {
+        let mut child = Command::new(ESTIMATOR)
+            .arg("--config")
+            .arg(&setup.config)
+            .args(["--iceoryx2-prefix", &setup.prefix])
+            .args(args)
+            .env("RUST_LOG", "info")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap();
+        let stderr = collect(child.stderr.take().unwrap());
+        Self {
+            child,
+            stderr: Some(stderr),
+        }
+    }
+
+    fn running(&mut self) -> bool {
+        self.child.try_wait().unwrap().is_none()
+    }
+
+    /// SIGTERM, then waits; returns success and the log.
+    fn terminate(mut self) -> (bool, String) {
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc::kill(self.child.id() as i32, libc::SIGTERM) };
+        let status = self.child.wait().unwrap();
+        let log = self
+            .stderr
+            .take()
+            .map(|h| String::from_utf8_lossy(&h.join().unwrap()).into_owned())
+            .unwrap_or_default();
+        (status.success(), log)
+    }
+}
+
+impl Drop for Estimator {
+    fn drop(&mut self) {
+        if self.stderr.is_some() {
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+        }
+    }
+}
+
+/// The test's publishing ends: what acquisition would have.
+struct Feed {
+    raw: Sender<RawImuSample>,
+    fix: Sender<GnssFix>,
+}
+
+impl Feed {
+    fn open(node: &Node<ipc::Service>) -> Self {
+        let names = ins_config::ServiceNames::default();
+        Self {
+            raw: Sender::create(node, &names.raw_imu, ServiceLimits::STREAM).unwrap(),
+            fix: Sender::create(node, &names.gnss_fix, ServiceLimits::STREAM).unwrap(),
+        }
+    }
+
+    fn publish(&mut self, inputs: &[Input]) {
+        for input in inputs {
+            match input {
+                Input::Raw(raw) => self.raw.publish(*raw).map(|_| ()).unwrap(),
+                Input::Fix(fix) => self.fix.publish(*fix).map(|_| ()).unwrap(),
+            }
+        }
+    }
+}
+
+/// The test's reading ends, and what they have received.
+struct Ends {
+    nav: Receiver<NavSolution>,
+    health: Receiver<EstimatorHealth>,
+    solutions: Vec<NavSolution>,
+    healths: Vec<EstimatorHealth>,
+}
+
+impl Ends {
+    fn open(node: &Node<ipc::Service>) -> Self {
+        let names = ins_config::ServiceNames::default();
+        Self {
+            nav: Receiver::open_or_create(node, &names.nav_solution, ServiceLimits::STREAM)
+                .unwrap(),
+            health: Receiver::open_or_create(node, &names.estimator_health, ServiceLimits::LATEST)
+                .unwrap(),
+            solutions: Vec::new(),
+            healths: Vec::new(),
+        }
+    }
+
+    fn receive(&mut self) {
+        let (solutions, healths) = (&mut self.solutions, &mut self.healths);
+        self.nav
+            .drain_valid(
+                |n| solutions.push(*n),
+                |n, e| panic!("invalid solution {n:?}: {e}"),
+            )
+            .unwrap();
+        self.health
+            .drain_valid(
+                |h| healths.push(*h),
+                |h, e| panic!("invalid health {h:?}: {e}"),
+            )
+            .unwrap();
+    }
+
+    /// Waits until a health message satisfying `done` comes (the first one also says that
+    /// the estimator's subscribers exist).
+    fn wait_for_health(&mut self, what: &str, mut done: impl FnMut(&EstimatorHealth) -> bool) {
+        let from = self.healths.len();
+        wait_for(what, || {
+            self.receive();
+            self.healths.iter().skip(from).any(&mut done)
+        });
+    }
+
+    fn wait_for_solutions(&mut self, count: usize) {
+        wait_for(&format!("{count} solutions"), || {
+            self.receive();
+            self.solutions.len() >= count
+        });
+        // Nothing beyond the expected ones either (the tick gives the estimator time to
+        // publish a stray one; its absence is checked, not waited for).
+        std::thread::sleep(Duration::from_millis(200));
+        self.receive();
+    }
+}
+
+/// The solution without its publish-time fields, as text that shows every bit of every
+/// float (Debug prints the shortest string that reads back to the same bits, and -0.0).
+fn deterministic_part(nav: &NavSolution) -> String {
+    let mut nav = *nav;
+    nav.header.seq = 0;
+    nav.header.publish_host_time_ns = 0;
+    format!("{nav:?}")
+}
+
+fn assert_same(got: &[NavSolution], expected: &[NavSolution]) {
+    assert_eq!(got.len(), expected.len(), "number of solutions");
+    for (i, (g, e)) in got.iter().zip(expected).enumerate() {
+        assert_eq!(
+            deterministic_part(g),
+            deterministic_part(e),
+            "solution {i} (board time {} µs) differs",
+            e.board_time_us
+        );
+        assert_eq!(
+            g.header.seq, i as u64,
+            "solutions numbered from 0 without gaps"
+        );
+    }
+}
+
+/// The drive's solutions are worth comparing: aligned with a heading, GNSS-aided, with UTC.
+fn assert_rich(solutions: &[NavSolution]) {
+    assert!(solutions.len() > 300, "{} solutions", solutions.len());
+    for bit in [
+        NAV_STATUS_HEADING_VALID,
+        NAV_STATUS_GNSS_AIDED,
+        NAV_STATUS_UTC_VALID,
+    ] {
+        assert!(
+            solutions.iter().any(|s| s.header.has(bit)),
+            "no solution with status bit {bit:#x}"
+        );
+    }
+}
+
+/// iceoryx2's files of `prefix`, in shared memory and in its runtime directory.
+fn iceoryx2_files(prefix: &str) -> Vec<String> {
+    let mut found = Vec::new();
+    let mut scan = |dir: &Path| {
+        for entry in std::fs::read_dir(dir).into_iter().flatten().flatten() {
+            let name = entry.file_name().to_string_lossy().into_owned();
+            if !entry.path().is_dir() && name.starts_with(prefix) {
+                found.push(entry.path().display().to_string());
+            }
+        }
+    };
+    scan(Path::new("/dev/shm"));
+    for sub in ["", "services", "nodes"] {
+        scan(&Path::new("/tmp/iceoryx2").join(sub));
+    }
+    found
+}
+
+#[test]
+fn publishes_what_the_library_computes_in_any_interleaving() {
+    let setup = Setup::new("determ");
+    let inputs = drive(&setup.config, 60.0);
+    let (expected, _) = reference(&setup.config, &inputs);
+    assert_rich(&expected);
+
+    // The orders a process may see: as published, and every fix before every raw sample
+    // (the fixes' early arrival must not matter either).
+    let fixes_first: Vec<Input> = inputs
+        .iter()
+        .filter(|i| matches!(i, Input::Fix(_)))
+        .chain(inputs.iter().filter(|i| matches!(i, Input::Raw(_))))
+        .copied()
+        .collect();
+    for order in [&inputs, &fixes_first] {
+        let node = setup.node();
+        let mut ends = Ends::open(&node);
+        let mut feed = Feed::open(&node);
+        let estimator = Estimator::spawn(&setup, &[]);
+        ends.wait_for_health("the estimator's first health", |_| true);
+        feed.publish(order);
+        ends.wait_for_solutions(expected.len());
+        assert_same(&ends.solutions, &expected);
+        let (ok, log) = estimator.terminate();
+        assert!(ok, "{log}");
+        assert!(!log.contains("ERROR"), "{log}");
+    }
+}
+
+#[test]
+fn keeps_running_when_the_input_publisher_restarts() {
+    let setup = Setup::new("restart");
+    let inputs = drive(&setup.config, 40.0);
+    let (expected, _) = reference(&setup.config, &inputs);
+    assert!(expected.len() > 200, "{}", expected.len());
+    let mut estimator = Estimator::spawn(&setup, &[]);
+    let node = setup.node();
+    let mut ends = Ends::open(&node);
+    ends.wait_for_health("the estimator's first health", |_| true);
+
+    // The first run stops half-way: its publishers go away.
+    let first_node = setup.node();
+    let mut first = Feed::open(&first_node);
+    let half = inputs.len() / 2;
+    first.publish(&inputs[..half]);
+    let expected_first = reference(&setup.config, &inputs[..half]).0;
+    // Received before the publisher goes: its samples go with it.
+    ends.wait_for_solutions(expected_first.len());
+    assert_same(&ends.solutions, &expected_first);
+    drop(first);
+    drop(first_node);
+    ends.wait_for_health("health saying the input is gone", |h| {
+        h.filter_state == FILTER_STATE_WAITING && h.samples_processed > 0
+    });
+    assert!(estimator.running());
+
+    // A new run of the publisher from the start: board time goes back, a new timeline. The
+    // NED origin is kept (the first position of the first run, the same data here), so the
+    // solutions are again the library's for the whole drive.
+    let second_node = setup.node();
+    let mut second = Feed::open(&second_node);
+    second.publish(&inputs);
+    let before = ends.solutions.len();
+    ends.wait_for_solutions(before + expected.len());
+    let mut renumbered: Vec<NavSolution> = ends.solutions[before..].to_vec();
+    for (i, s) in renumbered.iter_mut().enumerate() {
+        s.header.seq = i as u64;
+    }
+    assert_same(&renumbered, &expected);
+    ends.wait_for_health("health counting the new timeline", |h| {
+        h.filter_resets >= 1 && h.filter_state != FILTER_STATE_WAITING
+    });
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    assert!(log.contains("timeline_restarts: 1"), "{log}");
+}
+
+/// Messages no sane acquisition sends, each of them refused for one reason.
+fn hostile(inputs: &[Input]) -> Vec<Input> {
+    let raw = inputs
+        .iter()
+        .find_map(|i| match i {
+            Input::Raw(r) if r.header.has(RAW_STATUS_BOARD_INFO_KNOWN) => Some(*r),
+            _ => None,
+        })
+        .unwrap();
+    let fix = inputs
+        .iter()
+        .find_map(|i| match i {
+            Input::Fix(f) if f.header.has(GNSS_VALID_BOARD_TIME) => Some(*f),
+            _ => None,
+        })
+        .unwrap();
+    let mut nan_volts = raw;
+    nan_volts.volts[1] = f64::NAN;
+    let mut no_channels = raw;
+    no_channels.channel_count = 0;
+    let mut wrong_kind = raw;
+    wrong_kind.header.message_kind = 99;
+    let mut far_future = raw;
+    far_future.board_time_us = u64::MAX;
+    let mut no_board_info = raw;
+    no_board_info.header.status &= !RAW_STATUS_BOARD_INFO_KNOWN;
+    let mut nan_lat = fix;
+    nan_lat.lat_rad = f64::NAN;
+    let mut no_board_time = fix;
+    no_board_time.header.status &= !GNSS_VALID_BOARD_TIME;
+    let mut fix_far_future = fix;
+    fix_far_future.board_time_us = u64::MAX / 2;
+    vec![
+        Input::Raw(nan_volts),
+        Input::Raw(no_channels),
+        Input::Raw(wrong_kind),
+        Input::Raw(far_future),
+        Input::Raw(no_board_info),
+        Input::Fix(nan_lat),
+        Input::Fix(no_board_time),
+        Input::Fix(fix_far_future),
+    ]
+}
+
+#[test]
+fn hostile_messages_are_counted_and_change_nothing_else() {
+    let setup = Setup::new("hostile");
+    let drive_inputs = drive(&setup.config, 30.0);
+    let mut inputs = hostile(&drive_inputs);
+    inputs.extend_from_slice(&drive_inputs);
+    let (expected, pipeline) = reference(&setup.config, &inputs);
+    let (clean, clean_pipeline) = reference(&setup.config, &drive_inputs);
+    assert!(expected.len() > 100, "{}", expected.len());
+    assert_eq!(
+        expected.iter().map(deterministic_part).collect::<Vec<_>>(),
+        clean.iter().map(deterministic_part).collect::<Vec<_>>(),
+        "the refused messages changed the solutions"
+    );
+    let (c, k) = (pipeline.counters(), clean_pipeline.counters());
+    assert_eq!(
+        (
+            c.raw_invalid - k.raw_invalid,
+            c.raw_bad_time - k.raw_bad_time,
+            c.raw_unusable - k.raw_unusable,
+        ),
+        (3, 1, 1),
+        "{c:?}"
+    );
+    assert_eq!(
+        (
+            c.fixes_invalid - k.fixes_invalid,
+            c.fixes_without_board_time - k.fixes_without_board_time,
+            c.fixes_unusable - k.fixes_unusable,
+        ),
+        (1, 1, 1),
+        "{c:?}"
+    );
+
+    let node = setup.node();
+    let mut ends = Ends::open(&node);
+    let mut feed = Feed::open(&node);
+    let mut estimator = Estimator::spawn(&setup, &[]);
+    ends.wait_for_health("the estimator's first health", |_| true);
+    feed.publish(&inputs);
+    ends.wait_for_solutions(expected.len());
+    assert_same(&ends.solutions, &expected);
+    assert!(estimator.running());
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    assert!(
+        log.contains(&format!("{c:?}")),
+        "counters {c:?} not in\n{log}"
+    );
+}
+
+#[test]
+fn a_clean_stop_leaves_no_shared_memory_behind() {
+    let setup = Setup::new("stop");
+    let estimator = Estimator::spawn(&setup, &["--mlockall", "--sched-fifo", "10", "--cpu", "0"]);
+    {
+        let node = setup.node();
+        let names = ins_config::ServiceNames::default();
+        let health = Receiver::<EstimatorHealth>::open_or_create(
+            &node,
+            &names.estimator_health,
+            ServiceLimits::LATEST,
+        )
+        .unwrap();
+        let mut seen = false;
+        wait_for("the estimator's health", || {
+            health
+                .drain_valid(|_| seen = true, |h, e| panic!("{h:?}: {e}"))
+                .unwrap();
+            seen
+        });
+    }
+    assert!(!iceoryx2_files(&setup.prefix).is_empty());
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    // Real-time settings a test user may not have: refused with a warning, not fatal.
+    assert!(log.contains("estimator running"), "{log}");
+    // Left: only iceoryx2's counter of node ids for the prefix, kept by design.
+    let left = iceoryx2_files(&setup.prefix);
+    assert!(left.iter().all(|f| f.ends_with(".global_mgmt")), "{left:?}");
+    for f in left {
+        let _ = std::fs::remove_file(f);
+    }
+}
+
+#[test]
+fn a_missing_configuration_is_a_clear_error() {
+    let out = Command::new(ESTIMATOR)
+        .args(["--config", "/nonexistent/ins.toml"])
+        .output()
+        .unwrap();
+    assert!(!out.status.success());
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert!(err.contains("/nonexistent/ins.toml"), "{err}");
+    let help = Command::new(ESTIMATOR).arg("--help").output().unwrap();
+    assert!(help.status.success());
+    let text = String::from_utf8_lossy(&help.stdout);
+    for option in [
+        "--config",
+        "--iceoryx2-prefix",
+        "--mlockall",
+        "--sched-fifo",
+        "--cpu",
+    ] {
+        assert!(text.contains(option), "{option} not in\n{text}");
+    }
+}
