@@ -26,12 +26,14 @@
 //!   random walk when its correlation time is infinite.
 //!
 //! Why the covariance is not propagated at every IMU sample: `Φ·P·Φᵀ` for 21 states costs
-//! about 19 000 multiply-adds, ten times the strapdown step. Instead each sample multiplies its
-//! sparse `I + F·dt` into an accumulated `Φ` (only the non-zero 3×3 blocks of `F`: about 700
-//! multiply-adds), and `P ← Φ·(P + Q/2)·Φᵀ + Q/2` runs once per covariance interval (by
-//! default 20 ms) and always before a measurement. Over such an interval the error dynamics of
-//! a land vehicle are nearly constant, so the result differs from per-sample propagation by
-//! second-order terms in the interval (measured in the tests).
+//! about 19 000 multiply-adds, a hundred times the strapdown step. Instead each sample adds its
+//! `F·dt` to `A = ∫F dt` (the ten non-zero 3×3 blocks and the sensor diagonal: under a
+//! hundred additions), and once per covariance interval (by default 50 ms) and always before a
+//! measurement `Φ = I + A + A²/2` and `P ← Φ·(P + Q/2)·Φᵀ + Q/2` run, the latter with the
+//! block structure of `Φ` (the sensor errors evolve on their own), a third of the dense cost.
+//! Over such an interval the error dynamics of a land vehicle are nearly constant, so the
+//! result differs from per-sample propagation by terms of second order in the interval
+//! (measured in the tests; the accuracy figures in docs/estimator.md are with it).
 
 use nalgebra::{Matrix3, SMatrix, SVector, UnitQuaternion, Vector3};
 
@@ -40,6 +42,10 @@ use crate::strapdown::NavState;
 
 /// Number of error states.
 pub const N: usize = 21;
+/// Navigation error states (position, velocity, attitude).
+const NAV: usize = 9;
+/// Sensor error states.
+const SENSOR: usize = N - NAV;
 /// Index of the position error block.
 pub const POS: usize = 0;
 /// Index of the velocity error block.
@@ -204,7 +210,8 @@ pub enum UpdateOutcome {
 #[derive(Debug, Clone)]
 pub struct ErrorStateFilter {
     p: Covariance,
-    phi: Covariance,
+    /// ∫F dt since the last flush.
+    a: Covariance,
     q_diag: StateVector,
     accumulated_s: f64,
     noise: ImuNoise,
@@ -240,7 +247,7 @@ impl ErrorStateFilter {
     pub fn new(p0: Covariance, noise: ImuNoise, sensor: SensorErrors) -> Self {
         let mut filter = Self {
             p: p0,
-            phi: Covariance::identity(),
+            a: Covariance::zeros(),
             q_diag: StateVector::zeros(),
             accumulated_s: 0.0,
             noise,
@@ -261,7 +268,7 @@ impl ErrorStateFilter {
     /// Replaces the covariance (a reset); fixed sensor states keep zero variance.
     pub fn set_covariance(&mut self, p: Covariance) {
         self.p = p;
-        self.phi = Covariance::identity();
+        self.a = Covariance::zeros();
         self.q_diag = StateVector::zeros();
         self.accumulated_s = 0.0;
         self.freeze_fixed_states();
@@ -312,37 +319,33 @@ impl ErrorStateFilter {
         let c_diag_f = c * Matrix3::from_diagonal(&f);
         let c_diag_w = c * Matrix3::from_diagonal(&w);
 
-        // Rows of F·Φ, block row by block row, from the rows of Φ before this step.
-        let phi = &self.phi;
-        let rows = |i: usize| phi.fixed_rows::<3>(i);
-        let d_pos = rows(VEL).into_owned();
-        let d_vel = f_vr * rows(POS)
-            + f_vv * rows(VEL)
-            + f_vphi * rows(ATT)
-            + c * rows(ACCEL_BIAS)
-            + c_diag_f * rows(ACCEL_SCALE);
-        let d_att = f_phiv * rows(VEL) + f_phiphi * rows(ATT)
-            - c * rows(GYRO_BIAS)
-            - c_diag_w * rows(GYRO_SCALE);
+        // ∫F dt over the interval, block by block (the other blocks of F are zero).
+        let mut add = |row: usize, col: usize, block: &Matrix3<f64>| {
+            let mut view = self.a.fixed_view_mut::<3, 3>(row, col);
+            view += block * dt;
+        };
+        add(POS, VEL, &Matrix3::identity());
+        add(VEL, POS, &f_vr);
+        add(VEL, VEL, &f_vv);
+        add(VEL, ATT, &f_vphi);
+        add(VEL, ACCEL_BIAS, &c);
+        add(VEL, ACCEL_SCALE, &c_diag_f);
+        add(ATT, VEL, &f_phiv);
+        add(ATT, ATT, &f_phiphi);
+        add(ATT, GYRO_BIAS, &-c);
+        add(ATT, GYRO_SCALE, &-c_diag_w);
         let processes = [
             (GYRO_BIAS, self.noise.gyro_bias),
             (ACCEL_BIAS, self.noise.accel_bias),
             (GYRO_SCALE, self.noise.gyro_scale),
             (ACCEL_SCALE, self.noise.accel_scale),
         ];
-        let mut d_sensor = [SMatrix::<f64, 3, N>::zeros(); 4];
-        for (d, (index, process)) in d_sensor.iter_mut().zip(processes) {
-            *d = rows(index) * -process.inverse_time_constant();
-        }
-        let mut rows_mut = |i: usize, d: &SMatrix<f64, 3, N>| {
-            let mut block = self.phi.fixed_rows_mut::<3>(i);
-            block += d * dt;
-        };
-        rows_mut(POS, &d_pos);
-        rows_mut(VEL, &d_vel);
-        rows_mut(ATT, &d_att);
-        for (d, (index, _)) in d_sensor.iter().zip(processes) {
-            rows_mut(index, d);
+        for (index, process) in processes {
+            add(
+                index,
+                index,
+                &Matrix3::from_diagonal_element(-process.inverse_time_constant()),
+            );
         }
 
         let (extra_att, extra_vel) = step.extra_variance;
@@ -366,12 +369,51 @@ impl ErrorStateFilter {
         if self.accumulated_s == 0.0 {
             return false;
         }
-        let half_q = Covariance::from_diagonal(&(self.q_diag * 0.5));
-        self.p = self.phi * (self.p + half_q) * self.phi.transpose() + half_q;
-        self.phi = Covariance::identity();
+        // With Φ = [[Φnn, Φns], [0, Φss]] (the sensor errors evolve on their own, each
+        // decaying by itself, so Φss is diagonal), Φ·P·Φᵀ takes a third of the dense product's
+        // multiplications:
+        //   P'nn = (Φnn·Pnn + Φns·Psn)·Φnnᵀ + (Φnn·Pns + Φns·Pss)·Φnsᵀ
+        //   P'ns = (Φnn·Pns + Φns·Pss)·Φss,   P'ss = Φss·Pss·Φss.
+        // Φ = e^A ≈ I + A + A²/2 with A = ∫F dt: F changes little over the interval, and the
+        // third-order term is below 1e-6 of the first at 20 ms.
+        let phi = self.transition();
+        for i in 0..N {
+            self.p[(i, i)] += 0.5 * self.q_diag[i];
+        }
+        let phi_nn = phi.fixed_view::<NAV, NAV>(0, 0);
+        let phi_ns = phi.fixed_view::<NAV, SENSOR>(0, NAV);
+        let phi_ss = phi.fixed_view::<SENSOR, SENSOR>(NAV, NAV).diagonal();
+        let p_nn = self.p.fixed_view::<NAV, NAV>(0, 0);
+        let p_ns = self.p.fixed_view::<NAV, SENSOR>(0, NAV);
+        let p_ss = self.p.fixed_view::<SENSOR, SENSOR>(NAV, NAV);
+        let a = phi_nn * p_nn + phi_ns * p_ns.transpose();
+        let b = phi_nn * p_ns + phi_ns * p_ss;
+        let new_nn = a * phi_nn.transpose() + b * phi_ns.transpose();
+        let new_ns = SMatrix::<f64, NAV, SENSOR>::from_fn(|i, j| b[(i, j)] * phi_ss[j]);
+        let new_ss =
+            SMatrix::<f64, SENSOR, SENSOR>::from_fn(|i, j| p_ss[(i, j)] * phi_ss[i] * phi_ss[j]);
+        self.p.fixed_view_mut::<NAV, NAV>(0, 0).copy_from(&new_nn);
+        self.p
+            .fixed_view_mut::<NAV, SENSOR>(0, NAV)
+            .copy_from(&new_ns);
+        self.p
+            .fixed_view_mut::<SENSOR, NAV>(NAV, 0)
+            .copy_from(&new_ns.transpose());
+        self.p
+            .fixed_view_mut::<SENSOR, SENSOR>(NAV, NAV)
+            .copy_from(&new_ss);
+        for i in 0..N {
+            self.p[(i, i)] += 0.5 * self.q_diag[i];
+        }
+        self.a = Covariance::zeros();
         self.q_diag = StateVector::zeros();
         self.accumulated_s = 0.0;
         self.condition()
+    }
+
+    /// The transition over the pending interval, `Φ = e^A ≈ I + A + A²/2`, `A = ∫F dt`.
+    fn transition(&self) -> Covariance {
+        Covariance::identity() + self.a + self.a * self.a * 0.5
     }
 
     /// Measurement update `z = H·x + v`, `v ~ N(0, R)`, gated at `gate` (the chi-square
@@ -401,9 +443,9 @@ impl ErrorStateFilter {
         }
         let k = ph_t * s_inv;
         let dx = k * z;
-        // Joseph form, for a covariance that stays positive with rounding.
-        let i_kh = Covariance::identity() - k * h;
-        self.p = i_kh * self.p * i_kh.transpose() + k * r * k.transpose();
+        // P − K·S·Kᵀ (= (I − K·H)·P), symmetrised and conditioned after: a tenth of the
+        // Joseph form's cost, and the conditioning catches what rounding could break.
+        self.p -= k * s * k.transpose();
         self.condition();
         self.feed_back(nav, &dx);
         UpdateOutcome::Accepted { test_ratio }
@@ -430,7 +472,10 @@ impl ErrorStateFilter {
 
     /// Whether the covariance and sensor errors are all finite.
     pub fn is_finite(&self) -> bool {
-        self.p.iter().all(|x| x.is_finite()) && self.sensor.is_finite()
+        // The diagonal suffices: a non-finite correlation is repaired at the next
+        // conditioning, and checking 441 elements at every sample would cost more than the rest
+        // of the check.
+        self.p.diagonal().iter().all(|x| x.is_finite()) && self.sensor.is_finite()
     }
 
     fn freeze_fixed_states(&mut self) {
@@ -575,6 +620,31 @@ mod tests {
         assert!(diff > 0.0, "the two schedules cannot agree exactly");
         // Fixed states stay at zero variance.
         assert_eq!(once.covariance()[(GYRO_SCALE, GYRO_SCALE)], 0.0);
+    }
+
+    /// The block-structured flush equals the dense `Φ·(P + Q/2)·Φᵀ + Q/2`.
+    #[test]
+    fn block_flush_equals_the_dense_product() {
+        let mut p0 = Covariance::from_fn(|i, j| 0.01 * ((i * 7 + j * 3) % 11) as f64);
+        p0 = p0 * p0.transpose() + Covariance::from_diagonal_element(0.1);
+        let mut filter = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
+        let nav = nav();
+        for _ in 0..5 {
+            filter.accumulate(&StepInput {
+                nav: &nav,
+                rate_body_radps: Vector3::new(0.1, -0.2, 0.3),
+                specific_force_body_mps2: Vector3::new(1.0, 0.5, -9.8),
+                dt_s: 0.01,
+                measured_accel_axes: Vector3::repeat(1.0),
+                extra_variance: (1e-6, 1e-5),
+            });
+        }
+        let half_q = Covariance::from_diagonal(&(filter.q_diag * 0.5));
+        let phi = filter.transition();
+        let dense = phi * (filter.p + half_q) * phi.transpose() + half_q;
+        filter.flush();
+        let diff = (filter.covariance() - dense).abs().max();
+        assert!(diff < 1e-12 * dense.abs().max(), "{diff}");
     }
 
     #[test]

@@ -279,7 +279,7 @@ impl NavigatorConfig {
             initial_heading_sigma_rad: 10.0 * deg,
             alignment_speed_mps: 3.0,
             max_sample_gap_s: 0.5,
-            covariance_interval_s: 0.02,
+            covariance_interval_s: 0.05,
         }
     }
 }
@@ -1337,6 +1337,11 @@ impl Navigator {
 
     /// Sets the heading from the GNSS course once moving fast enough, keeping roll and pitch.
     fn try_heading_from_gnss(&mut self, fix: &GnssSample, time_s: f64) {
+        // A course while the IMU says the vehicle stands is a jump of the fix (multipath),
+        // not motion.
+        if self.standstill {
+            return;
+        }
         let Some(course) = self.course_from(fix) else {
             return;
         };
