@@ -5,9 +5,13 @@
 //! The inputs are what acquisition publishes for a simulated drive: ins-sim's byte streams fed
 //! through acquisition's own pipeline (the code its process runs), then published from the test
 //! with the same services and limits acquisition uses.
+//!
+//! A global allocator counts each thread's allocations, for the per-sample path's test.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
+use std::alloc::{GlobalAlloc, Layout, System};
+use std::cell::Cell;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::time::Duration;
@@ -18,9 +22,9 @@ use ins_config::Iceoryx2Config;
 use ins_estimator::pipeline::EstimatorPipeline;
 use ins_ipc::{Receiver, Sender, ServiceLimits, create_node, iceoryx2_config, unique_test_prefix};
 use ins_messages::{
-    EstimatorHealth, FILTER_STATE_WAITING, GNSS_VALID_BOARD_TIME, GnssFix, NAV_STATUS_GNSS_AIDED,
-    NAV_STATUS_HEADING_VALID, NAV_STATUS_UTC_VALID, NavSolution, RAW_STATUS_BOARD_INFO_KNOWN,
-    RawImuSample,
+    EstimatorHealth, FILTER_STATE_WAITING, GNSS_VALID_BOARD_TIME, GnssFix,
+    NAV_STATUS_DEAD_RECKONING, NAV_STATUS_GNSS_AIDED, NAV_STATUS_HEADING_VALID,
+    NAV_STATUS_UTC_VALID, NavSolution, RAW_STATUS_BOARD_INFO_KNOWN, RawImuSample,
 };
 use ins_sim::engine::{RunSpec, Simulation};
 use ins_sim::faults::DspFaultPlan;
@@ -29,6 +33,44 @@ use ins_sim::output::Outputs;
 use ins_sim::scenario::Scenario;
 use ins_tests::pty::{collect, wait_for};
 use ins_wire::recording::Stream;
+
+struct Counting;
+
+thread_local! {
+    static ALLOCATIONS: Cell<usize> = const { Cell::new(0) };
+}
+
+fn allocations() -> usize {
+    ALLOCATIONS.with(Cell::get)
+}
+
+fn count() {
+    // `try_with`: during thread teardown the counter may be gone; nothing to count then.
+    let _ = ALLOCATIONS.try_with(|c| c.set(c.get() + 1));
+}
+
+// SAFETY: forwards to the system allocator unchanged; only counts the calls.
+unsafe impl GlobalAlloc for Counting {
+    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+        count();
+        // SAFETY: the caller upholds `alloc`'s contract, which is passed on as is.
+        unsafe { System.alloc(layout) }
+    }
+
+    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+        // SAFETY: `ptr` came from `System.alloc` with this layout.
+        unsafe { System.dealloc(ptr, layout) }
+    }
+
+    unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+        count();
+        // SAFETY: the caller upholds `realloc`'s contract, which is passed on as is.
+        unsafe { System.realloc(ptr, layout, new_size) }
+    }
+}
+
+#[global_allocator]
+static GLOBAL: Counting = Counting;
 
 const ESTIMATOR: &str = env!("CARGO_BIN_EXE_ins-estimator");
 const PAPER_CONFIG: &str = concat!(
@@ -569,4 +611,92 @@ fn a_missing_configuration_is_a_clear_error() {
     ] {
         assert!(text.contains(option), "{option} not in\n{text}");
     }
+}
+
+#[test]
+fn the_per_sample_path_does_not_allocate() {
+    let setup = Setup::new("alloc");
+    let inputs = drive(&setup.config, 40.0);
+    let config = ins_config::Config::load(&setup.config).unwrap();
+    let mut pipeline = EstimatorPipeline::new(&config).unwrap();
+    let mut solutions = 0_usize;
+    let mut before = None;
+    for input in &inputs {
+        // From the first solution on (alignment done, every queue at its size).
+        if solutions > 0 && before.is_none() {
+            before = Some(allocations());
+        }
+        match input {
+            Input::Raw(raw) => {
+                if let Ok(Some(_)) = pipeline.push_raw(raw) {
+                    solutions += 1;
+                }
+            }
+            Input::Fix(fix) => {
+                let _ = pipeline.push_fix(fix);
+            }
+        }
+    }
+    assert!(solutions > 200, "{solutions}");
+    assert_eq!(allocations() - before.unwrap(), 0);
+}
+
+#[test]
+fn gnss_gone_is_dead_reckoning_and_still_the_library_s_result() {
+    let setup = Setup::new("nognss");
+    // No fix after 25 s of the drive.
+    let inputs: Vec<Input> = drive(&setup.config, 45.0)
+        .into_iter()
+        .filter(|i| !matches!(i, Input::Fix(f) if f.board_time_us > 25_000_000))
+        .collect();
+    let (expected, _) = reference(&setup.config, &inputs);
+    let tail: Vec<&NavSolution> = expected
+        .iter()
+        .filter(|s| s.board_time_us > 40_000_000)
+        .collect();
+    assert!(!tail.is_empty());
+    assert!(
+        tail.iter().all(|s| s.header.has(NAV_STATUS_DEAD_RECKONING)
+            && !s.header.has(NAV_STATUS_GNSS_AIDED)
+            && s.dead_reckoning_s > 10.0),
+        "{:?}",
+        tail.first()
+    );
+    let node = setup.node();
+    let mut ends = Ends::open(&node);
+    let mut feed = Feed::open(&node);
+    let estimator = Estimator::spawn(&setup, &[]);
+    ends.wait_for_health("the estimator's first health", |_| true);
+    feed.publish(&inputs);
+    ends.wait_for_solutions(expected.len());
+    assert_same(&ends.solutions, &expected);
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+}
+
+#[test]
+fn a_killed_estimator_restarts_on_what_it_left() {
+    let setup = Setup::new("kill9");
+    let inputs = drive(&setup.config, 30.0);
+    let (expected, _) = reference(&setup.config, &inputs);
+    let node = setup.node();
+    let mut ends = Ends::open(&node);
+    let mut feed = Feed::open(&node);
+    let mut first = Estimator::spawn(&setup, &[]);
+    ends.wait_for_health("the first run's health", |_| true);
+    // SAFETY: kill(2) on our own child's pid.
+    unsafe { libc::kill(first.child.id() as i32, libc::SIGKILL) };
+    first.child.wait().unwrap();
+    drop(first);
+    // The second run takes the dead one's publisher slots (create_node removes dead nodes;
+    // iceoryx2 may already have done so when the test's node met the dead one's ports).
+    let second = Estimator::spawn(&setup, &[]);
+    ends.wait_for_health("the second run's health", |h| h.header.seq == 0);
+    ends.solutions.clear();
+    feed.publish(&inputs);
+    ends.wait_for_solutions(expected.len());
+    assert_same(&ends.solutions, &expected);
+    let (ok, log) = second.terminate();
+    assert!(ok, "{log}");
+    assert!(!log.contains("ERROR"), "{log}");
 }
