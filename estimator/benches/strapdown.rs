@@ -1,4 +1,5 @@
-//! Cost of one strapdown step against a quaternion-rotation baseline, in the same run.
+//! Cost of one strapdown step against a quaternion-rotation baseline, in the same run, and of
+//! the secondary filter's prediction per sample.
 //!
 //! `cargo bench -p ins-estimator --bench strapdown -- --warm-up-time 1 --measurement-time 3`;
 //! see BENCHMARKS.md for the figures.
@@ -8,6 +9,8 @@
 use std::hint::black_box;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use ins_estimator::eskf::{Covariance, ErrorStateFilter, SensorErrors, StepInput};
+use ins_estimator::navigator::NavigatorConfig;
 use ins_estimator::strapdown::{NavState, Strapdown};
 use nalgebra::{UnitQuaternion, Vector3};
 
@@ -83,6 +86,45 @@ fn bench(c: &mut Criterion) {
     group.bench_function("rates", |b| b.iter(|| run_rates(&start, rate, force)));
     group.bench_function("increments", |b| {
         b.iter(|| run_increments(&start, rate, force));
+    });
+    group.finish();
+
+    // The secondary filter's prediction per sample: the accumulation of ∫F dt at every
+    // sample, and the covariance propagation once per 50 ms (10 samples at 200 Hz), both per
+    // sample.
+    let noise = NavigatorConfig::typical_mems().noise;
+    let nav = start.state();
+    let step = StepInput {
+        nav,
+        rate_body_radps: rate,
+        specific_force_body_mps2: force,
+        dt_s: DT_S,
+        measured_accel_axes: Vector3::repeat(1.0),
+        extra_variance: (0.0, 0.0),
+    };
+    let p0 = Covariance::from_diagonal_element(1e-2);
+    let mut group = c.benchmark_group("filter_prediction");
+    group.throughput(Throughput::Elements(STEPS));
+    group.bench_function("accumulate", |b| {
+        b.iter(|| {
+            let mut filter = ErrorStateFilter::new(p0, noise, SensorErrors::default());
+            for _ in 0..STEPS {
+                filter.accumulate(black_box(&step));
+            }
+            filter.pending_s()
+        });
+    });
+    group.bench_function("accumulate_and_flush_every_10", |b| {
+        b.iter(|| {
+            let mut filter = ErrorStateFilter::new(p0, noise, SensorErrors::default());
+            for k in 0..STEPS {
+                filter.accumulate(black_box(&step));
+                if k % 10 == 9 {
+                    filter.flush();
+                }
+            }
+            filter.covariance()[(0, 0)]
+        });
     });
     group.finish();
 }
