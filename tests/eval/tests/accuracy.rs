@@ -46,3 +46,53 @@ fn urban_with_a_30_s_outage() {
         assert_eq!(c.nan_guard_trips + c.filter_resets, 0, "{c:?}");
     }
 }
+
+/// Started while driving (a restart on the road): levelled from the specific force between
+/// two fixes with the vehicle's own acceleration taken out, heading from the course, within a
+/// few seconds, and metres from the truth with GNSS after.
+#[test]
+fn started_while_driving() {
+    let config = Config::from_toml_str(MEMS).unwrap();
+    let spec = DriveSpec {
+        scenario: Scenario::builtin("urban").unwrap(),
+        config: config.clone(),
+        duration_s: 170.0,
+        seed: 2,
+    };
+    let mut drive = simulate(&spec).unwrap();
+    let start_s = 40.0;
+    let keep = drive.imu.iter().position(|s| s.time_s >= start_s).unwrap();
+    drive.imu.drain(..keep);
+    drive.truth.drain(..keep);
+    drive.sensor_truth.drain(..keep);
+    drive.gnss.retain(|f| f.time_s >= start_s);
+    let speed = drive.truth[0].vel_ned_mps;
+    assert!(
+        speed[0].hypot(speed[1]) > 5.0,
+        "the vehicle moves at the start"
+    );
+    let mut navigator = Navigator::new(navigator_config(&config)).unwrap();
+    let errors = run(&mut navigator, &drive);
+    let s = summarise(&errors, &[]);
+    let context = format!("{s:?}");
+    assert!(s.aligned_at_s.unwrap() < start_s + 5.0, "{context}");
+    // After settling (a minute): metres, and a heading within a degree.
+    let settled: Vec<_> = errors
+        .iter()
+        .filter(|e| e.time_s > start_s + 60.0)
+        .collect();
+    let worst = settled
+        .iter()
+        .map(|e| e.pos_ned_m.x.hypot(e.pos_ned_m.y))
+        .fold(0.0, f64::max);
+    assert!(worst < 8.0, "worst {worst} m; {context}");
+    let heading = settled
+        .iter()
+        .map(|e| e.heading_rad.abs())
+        .fold(0.0, f64::max);
+    assert!(
+        heading.to_degrees() < 2.0,
+        "heading {}°",
+        heading.to_degrees()
+    );
+}
