@@ -17,7 +17,6 @@ use std::process::{Child, Command, Stdio};
 use std::time::Duration;
 
 use iceoryx2::prelude::{Node, ipc};
-use ins_acquisition::pipeline::{Pipeline, PipelineConfig, Sink};
 use ins_config::Iceoryx2Config;
 use ins_estimator::pipeline::EstimatorPipeline;
 use ins_ipc::{Receiver, Sender, ServiceLimits, create_node, iceoryx2_config, unique_test_prefix};
@@ -26,13 +25,7 @@ use ins_messages::{
     NAV_STATUS_DEAD_RECKONING, NAV_STATUS_GNSS_AIDED, NAV_STATUS_HEADING_VALID,
     NAV_STATUS_UTC_VALID, NavSolution, RAW_STATUS_BOARD_INFO_KNOWN, RawImuSample,
 };
-use ins_sim::engine::{RunSpec, Simulation};
-use ins_sim::faults::DspFaultPlan;
-use ins_sim::gnss::{GnssParams, NmeaFaultPlan};
-use ins_sim::output::Outputs;
-use ins_sim::scenario::Scenario;
 use ins_tests::pty::{collect, wait_for};
-use ins_wire::recording::Stream;
 
 struct Counting;
 
@@ -72,33 +65,15 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
+#[path = "process_drive.rs"]
+mod process_drive;
+use process_drive::{Input, drive};
+
 const ESTIMATOR: &str = env!("CARGO_BIN_EXE_ins-estimator");
 const PAPER_CONFIG: &str = concat!(
     env!("CARGO_MANIFEST_DIR"),
     "/../deploy/config/paper-adxl05-gyrostar-16hz.toml"
 );
-/// Host time of the simulation's start, ns (any fixed value: the tests are not real time).
-const HOST_T0_NS: u64 = 1_000_000_000_000;
-
-/// One message as acquisition publishes it.
-#[derive(Debug, Clone, Copy)]
-enum Input {
-    Raw(RawImuSample),
-    Fix(GnssFix),
-}
-
-#[derive(Default)]
-struct Collect(Vec<Input>);
-
-impl Sink for Collect {
-    fn raw(&mut self, sample: &RawImuSample) {
-        self.0.push(Input::Raw(*sample));
-    }
-    fn fix(&mut self, fix: &GnssFix) {
-        self.0.push(Input::Fix(*fix));
-    }
-}
-
 /// A scratch directory with the paper's configuration (fixed calibration), removed on drop.
 struct Setup {
     dir: PathBuf,
@@ -136,37 +111,6 @@ impl Drop for Setup {
     fn drop(&mut self) {
         let _ = std::fs::remove_dir_all(&self.dir);
     }
-}
-
-/// What acquisition publishes for `duration_s` of the urban drive (GNSS at 1 Hz), in
-/// publish order.
-fn drive(config: &Path, duration_s: f64) -> Vec<Input> {
-    let config = ins_config::Config::load(config).unwrap();
-    let mut acquisition = Pipeline::new(&PipelineConfig::from_config(&config)).unwrap();
-    let mut sim = Simulation::new(RunSpec {
-        scenario: Scenario::builtin("urban").unwrap(),
-        gnss: Some(GnssParams::from_config(config.gnss())),
-        config,
-        duration_s,
-        seed: 7,
-        dsp_faults: DspFaultPlan::parse("").unwrap(),
-        nmea_faults: NmeaFaultPlan::parse("").unwrap(),
-    })
-    .unwrap();
-    let mut out = Collect::default();
-    let mut outputs = Outputs::default();
-    let mut deliver = |e: &ins_sim::output::Emission, _: &mut Outputs| {
-        let rx_ns = HOST_T0_NS + (e.rx_time_s * 1e9) as u64;
-        acquisition.poll(rx_ns, &mut out);
-        match e.stream {
-            Stream::Dsp => acquisition.dsp(&e.bytes, rx_ns, &mut out),
-            Stream::Gnss => acquisition.gnss(&e.bytes, rx_ns, &mut out),
-            Stream::Other(_) => {}
-        }
-        Ok(())
-    };
-    while sim.step(&mut outputs, &mut deliver).unwrap() {}
-    out.0
 }
 
 /// The library's solutions for `inputs` given in this order.
