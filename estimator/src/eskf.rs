@@ -319,6 +319,7 @@ impl ErrorStateFilter {
         let c_diag_f = c * Matrix3::from_diagonal(&f);
         let c_diag_w = c * Matrix3::from_diagonal(&w);
 
+        let processes = self.processes();
         // ∫F dt over the interval, block by block (the other blocks of F are zero).
         let mut add = |row: usize, col: usize, block: &Matrix3<f64>| {
             let mut view = self.a.fixed_view_mut::<3, 3>(row, col);
@@ -334,12 +335,6 @@ impl ErrorStateFilter {
         add(ATT, ATT, &f_phiphi);
         add(ATT, GYRO_BIAS, &-c);
         add(ATT, GYRO_SCALE, &-c_diag_w);
-        let processes = [
-            (GYRO_BIAS, self.noise.gyro_bias),
-            (ACCEL_BIAS, self.noise.accel_bias),
-            (GYRO_SCALE, self.noise.gyro_scale),
-            (ACCEL_SCALE, self.noise.accel_scale),
-        ];
         for (index, process) in processes {
             add(
                 index,
@@ -478,13 +473,18 @@ impl ErrorStateFilter {
         self.p.diagonal().iter().all(|x| x.is_finite()) && self.sensor.is_finite()
     }
 
-    fn freeze_fixed_states(&mut self) {
-        let processes = [
+    /// Each sensor error block's first index and process model.
+    fn processes(&self) -> [(usize, ErrorProcess); 4] {
+        [
             (GYRO_BIAS, self.noise.gyro_bias),
             (ACCEL_BIAS, self.noise.accel_bias),
             (GYRO_SCALE, self.noise.gyro_scale),
             (ACCEL_SCALE, self.noise.accel_scale),
-        ];
+        ]
+    }
+
+    fn freeze_fixed_states(&mut self) {
+        let processes = self.processes();
         for (index, process) in processes {
             if process == ErrorProcess::Fixed {
                 self.frozen[index..index + 3].fill(true);

@@ -27,7 +27,7 @@
 
 use std::collections::VecDeque;
 
-use nalgebra::{Rotation3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
+use nalgebra::{Matrix3, Rotation3, SMatrix, SVector, UnitQuaternion, Vector2, Vector3};
 
 use crate::chi2;
 use crate::earth;
@@ -1208,20 +1208,28 @@ impl Navigator {
         }
     }
 
-    /// The land-vehicle constraint: no lateral or vertical velocity in the vehicle frame,
-    /// `z = [C_v^b·C_n^b·v̂]_{y,z}`, `H_v = C_v^b·Ĉ_n^b`, `H_φ = −C_v^b·Ĉ_n^b·[v̂×]`.
-    fn constraint_update(&mut self) {
-        self.filter.flush();
-        let nav = *self.strapdown.state();
+    /// The velocity in the vehicle frame `v^v = C_v^b·Ĉ_n^b·v̂` and its Jacobians with respect to
+    /// the velocity and attitude errors: `H_v = C_v^b·Ĉ_n^b`, `H_φ = −C_v^b·Ĉ_n^b·[v̂×]`.
+    fn vehicle_velocity(&self, nav: &NavState) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
         let vehicle_from_nav = self.config.vehicle_from_body.matrix()
             * nav
                 .q_nav_from_body
                 .to_rotation_matrix()
                 .into_inner()
                 .transpose();
-        let v_vehicle = vehicle_from_nav * nav.vel_ned_mps;
-        let h_v = vehicle_from_nav;
-        let h_phi = -vehicle_from_nav * eskf::skew(&nav.vel_ned_mps);
+        (
+            vehicle_from_nav * nav.vel_ned_mps,
+            vehicle_from_nav,
+            -vehicle_from_nav * eskf::skew(&nav.vel_ned_mps),
+        )
+    }
+
+    /// The land-vehicle constraint: no lateral or vertical velocity in the vehicle frame,
+    /// `z = [C_v^b·C_n^b·v̂]_{y,z}`, `H_v = C_v^b·Ĉ_n^b`, `H_φ = −C_v^b·Ĉ_n^b·[v̂×]`.
+    fn constraint_update(&mut self) {
+        self.filter.flush();
+        let nav = *self.strapdown.state();
+        let (v_vehicle, h_v, h_phi) = self.vehicle_velocity(&nav);
         let mut h = SMatrix::<f64, 2, N>::zeros();
         for (row, axis) in [1, 2].into_iter().enumerate() {
             for k in 0..3 {
@@ -1311,17 +1319,10 @@ impl Navigator {
         }
         self.filter.flush();
         let nav = *self.strapdown.state();
-        let vehicle_from_nav = self.config.vehicle_from_body.matrix()
-            * nav
-                .q_nav_from_body
-                .to_rotation_matrix()
-                .into_inner()
-                .transpose();
-        let v_vehicle = vehicle_from_nav * nav.vel_ned_mps;
-        let h_phi = -vehicle_from_nav * eskf::skew(&nav.vel_ned_mps);
+        let (v_vehicle, h_v, h_phi) = self.vehicle_velocity(&nav);
         let mut h = SMatrix::<f64, 1, N>::zeros();
         for k in 0..3 {
-            h[(0, VEL + k)] = vehicle_from_nav[(0, k)];
+            h[(0, VEL + k)] = h_v[(0, k)];
             h[(0, ATT + k)] = h_phi[(0, k)];
         }
         let z = SVector::<f64, 1>::new(v_vehicle.x - speed_mps);

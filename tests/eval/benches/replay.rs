@@ -14,26 +14,15 @@ use ins_estimator::navigator::{ImuData, Navigator, NavigatorConfig};
 use ins_estimator::setup::navigator_config;
 use ins_estimator::strapdown::Strapdown;
 use ins_eval::drive::{Drive, DriveSpec, simulate};
-use ins_eval::metrics::truth_nav;
+use ins_eval::metrics::{self, truth_nav};
 use ins_sim::scenario::Scenario;
 
 const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
 
 fn replay(config: &NavigatorConfig, drive: &Drive) -> usize {
     let mut navigator = Navigator::new(config.clone()).unwrap();
-    let mut next_fix = 0;
     let mut solutions = 0;
-    for sample in &drive.imu {
-        while let Some(fix) = drive.gnss.get(next_fix) {
-            if fix.time_s > sample.time_s {
-                break;
-            }
-            navigator.push_gnss(*fix);
-            next_fix += 1;
-        }
-        navigator.push_imu(sample);
-        solutions += usize::from(navigator.current_solution().is_some());
-    }
+    metrics::replay(&mut navigator, drive, |_, _| solutions += 1);
     solutions
 }
 

@@ -212,8 +212,21 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
 /// solution.
 pub fn run(navigator: &mut Navigator, drive: &Drive) -> Vec<EpochError> {
     let mut errors = Vec::with_capacity(drive.imu.len());
+    replay(navigator, drive, |k, solution| {
+        errors.push(epoch_error(
+            &solution,
+            &truth_nav(&drive.truth[k]),
+            &drive.sensor_truth[k],
+        ));
+    });
+    errors
+}
+
+/// Feeds `drive` to `navigator`, each fix before the first sample at or after its time of
+/// validity, and hands `each` the index of every sample with a (current) solution.
+pub fn replay(navigator: &mut Navigator, drive: &Drive, mut each: impl FnMut(usize, Solution)) {
     let mut next_fix = 0;
-    for ((sample, truth), sensor) in drive.imu.iter().zip(&drive.truth).zip(&drive.sensor_truth) {
+    for (k, sample) in drive.imu.iter().enumerate() {
         while let Some(fix) = drive.gnss.get(next_fix) {
             if fix.time_s > sample.time_s {
                 break;
@@ -223,10 +236,9 @@ pub fn run(navigator: &mut Navigator, drive: &Drive) -> Vec<EpochError> {
         }
         navigator.push_imu(sample);
         if let Some(solution) = navigator.current_solution() {
-            errors.push(epoch_error(&solution, &truth_nav(truth), sensor));
+            each(k, solution);
         }
     }
-    errors
 }
 
 impl Summary {
