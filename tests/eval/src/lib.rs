@@ -1,7 +1,9 @@
 //! Evaluation of the estimator: simulated drives against their truth ([`drive`], [`metrics`]),
-//! and the estimator run over files in the KF-GINS formats ([`kfgins`]). The `ins-eval`
+//! the estimator run over files in the KF-GINS formats ([`kfgins`]), and recordings through the
+//! acquisition's and the estimator's pipelines ([`recording`]). The `ins-eval`
 //! command is the user's way in.
 
 pub mod drive;
 pub mod kfgins;
 pub mod metrics;
+pub mod recording;

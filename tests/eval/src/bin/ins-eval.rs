@@ -56,6 +56,23 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
     },
+    /// A recording (`ins-acquisition --record`, `ins-sim --recording`) through the
+    /// acquisition's and the estimator's pipelines, as on the vehicle but without processes;
+    /// with the simulator's truth file, the error of the solution.
+    Recording {
+        /// The recording.
+        #[arg(long)]
+        recording: PathBuf,
+        /// Installation configuration (default: the six-axis MEMS example).
+        #[arg(long)]
+        config: Option<PathBuf>,
+        /// The simulator's truth (`ins-sim --truth`), to compare with.
+        #[arg(long)]
+        truth: Option<PathBuf>,
+        /// Write the solution as `.nav` rows (board time in s) to this file.
+        #[arg(long)]
+        out: Option<PathBuf>,
+    },
     /// Simulated drives against their truth: one line of figures per seed.
     Sim {
         /// Scenario: a built-in name (urban, scale-train, static, turntable) or a TOML file.
@@ -90,6 +107,17 @@ fn main() -> ExitCode {
             csv,
             config,
         } => run_kfgins(&imu, &gnss, &out, csv.as_deref(), config.as_deref()),
+        Command::Recording {
+            recording,
+            config,
+            truth,
+            out,
+        } => run_recording(
+            &recording,
+            config.as_deref(),
+            truth.as_deref(),
+            out.as_deref(),
+        ),
         Command::Sim {
             scenario,
             config,
@@ -179,6 +207,93 @@ fn run_kfgins(
     Ok(())
 }
 
+fn load_config(config: Option<&std::path::Path>) -> anyhow::Result<Config> {
+    match config {
+        Some(path) => Config::load(path).map_err(|e| anyhow::anyhow!("{e}")),
+        None => Config::from_toml_str(DEFAULT_SIM_CONFIG).map_err(|e| anyhow::anyhow!("{e}")),
+    }
+}
+
+fn run_recording(
+    recording: &std::path::Path,
+    config: Option<&std::path::Path>,
+    truth: Option<&std::path::Path>,
+    out: Option<&std::path::Path>,
+) -> anyhow::Result<()> {
+    let config = load_config(config)?;
+    let truth = truth
+        .map(|path| {
+            let file = File::open(path).with_context(|| format!("opening {}", path.display()))?;
+            ins_eval::recording::Truth::read(BufReader::new(file))
+                .with_context(|| format!("in {}", path.display()))
+        })
+        .transpose()?;
+    let mut nav_out = out
+        .map(|path| {
+            File::create(path)
+                .map(BufWriter::new)
+                .with_context(|| format!("creating {}", path.display()))
+        })
+        .transpose()?;
+    let input = File::open(recording)
+        .map(BufReader::new)
+        .with_context(|| format!("opening {}", recording.display()))?;
+    let mut comparison = ins_eval::recording::Comparison::default();
+    let mut write_error = None;
+    let report = ins_eval::recording::replay(input, &config, |solution| {
+        if let Some(truth) = &truth {
+            comparison.add(solution, truth);
+        }
+        if let Some(w) = nav_out.as_mut() {
+            let row = ins_estimator::kfgins::NavRow {
+                week: 0,
+                t_s: solution.board_time_us as f64 * 1e-6,
+                lat_deg: solution.lat_rad.to_degrees(),
+                lon_deg: solution.lon_rad.to_degrees(),
+                h_m: solution.height_m,
+                vel_ned_mps: solution.vel_ned_mps,
+                roll_deg: solution.roll_rad.to_degrees(),
+                pitch_deg: solution.pitch_rad.to_degrees(),
+                yaw_deg: solution.yaw_rad.to_degrees(),
+            };
+            if let Err(e) = ins_estimator::kfgins::write_nav_row(w, &row) {
+                write_error.get_or_insert(e);
+            }
+        }
+    })
+    .with_context(|| format!("in {}", recording.display()))?;
+    if let Some(e) = write_error {
+        return Err(anyhow::Error::new(e).context("writing the solution"));
+    }
+    if let Some(mut w) = nav_out {
+        w.flush()?;
+    }
+    println!(
+        "chunks DSP {} GNSS {}; raw samples {}, fixes {}, refused {}; solutions {}",
+        report.chunks[0],
+        report.chunks[1],
+        report.raw_samples,
+        report.fixes,
+        report.refused,
+        report.solutions
+    );
+    if truth.is_some() {
+        println!(
+            "against the truth, {} epochs with a heading: horizontal RMS {:.2} m, max {:.2} m; \
+             heading RMS {:.3}°",
+            comparison.epochs,
+            comparison.horizontal_rms_m(),
+            comparison.horizontal_max_m,
+            comparison.heading_rms_rad().to_degrees()
+        );
+    }
+    anyhow::ensure!(
+        report.solutions > 0,
+        "no solution: the estimator never aligned"
+    );
+    Ok(())
+}
+
 fn run_sim(
     scenario: &str,
     config: Option<&std::path::Path>,
@@ -192,10 +307,7 @@ fn run_sim(
         None => Scenario::load(std::path::Path::new(scenario))
             .map_err(|e| anyhow::anyhow!("scenario {scenario}: {e}"))?,
     };
-    let config = match config {
-        Some(path) => Config::load(path).map_err(|e| anyhow::anyhow!("{e}"))?,
-        None => Config::from_toml_str(DEFAULT_SIM_CONFIG).map_err(|e| anyhow::anyhow!("{e}"))?,
-    };
+    let config = load_config(config)?;
     let duration_s = duration.unwrap_or(scenario.duration_s);
     println!(
         "scenario {} ({} s), {} seeds from {}",
