@@ -261,3 +261,55 @@ fn the_same_input_gives_the_same_output_bit_for_bit() {
     };
     assert_eq!(run(), run());
 }
+
+/// A sample whose step cannot be finite (an absurd reading) trips the NaN guard: back to the
+/// last good state with the initial covariance, flagged; a saturated axis is counted and
+/// flagged, and widens the covariance.
+#[test]
+fn the_nan_guard_and_saturation() {
+    let mut navigator = Navigator::new(NavigatorConfig::typical_mems()).unwrap();
+    let attitude = tilted();
+    let before = run_rest(&mut navigator, &attitude, 0.0, 10.0, |_| Some(0.0)).unwrap();
+    let t = before.time_s + 0.01;
+    navigator.push_imu(&ImuSample {
+        time_s: t,
+        data: ImuData::Rates {
+            rate_body_radps: Vector3::new(1e300, 0.0, 0.0),
+            specific_force_body_mps2: Vector3::new(0.0, 1e300, 0.0),
+        },
+        saturated_mask: 0,
+    });
+    let after = navigator.delayed_solution().unwrap();
+    let c = navigator.counters();
+    assert_eq!(c.nan_guard_trips, 1, "{c:?}");
+    assert!(after.nav.is_finite());
+    assert!(after.status & status::RESET != 0 && after.status & status::DEGRADED != 0);
+    let moved = (after.nav.lat_rad - before.nav.lat_rad).abs() * earth::meridian_radius_m(LAT);
+    assert!(moved < 1.0, "moved {moved} m");
+    // Saturation: counted, flagged, and the attitude variance grows faster than without.
+    let run = |mask: u8| {
+        let mut navigator = Navigator::new(NavigatorConfig::typical_mems()).unwrap();
+        run_rest(&mut navigator, &attitude, 0.0, 10.0, |_| Some(0.0)).unwrap();
+        let mut data = at_rest(&attitude);
+        if let ImuData::Rates {
+            rate_body_radps, ..
+        } = &mut data
+        {
+            rate_body_radps.z += 2.0; // at a 2 rad/s rail
+        }
+        for k in 1..=20 {
+            navigator.push_imu(&ImuSample {
+                time_s: 10.0 + f64::from(k) * 0.01,
+                data,
+                saturated_mask: mask,
+            });
+        }
+        (navigator.current_solution().unwrap(), navigator.counters())
+    };
+    let (plain, plain_counters) = run(0);
+    let (saturated, counters) = run(0b100);
+    assert_eq!(counters.saturated_samples, 20);
+    assert_eq!(plain_counters.saturated_samples, 0);
+    assert!(saturated.status & status::SATURATED != 0 && plain.status & status::SATURATED == 0);
+    assert!(saturated.att_var_rad2.z > plain.att_var_rad2.z);
+}
