@@ -112,9 +112,6 @@ pub fn apply_realtime(options: &RealtimeOptions) -> Vec<String> {
 pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
     let config = Config::load(&options.config)
         .with_context(|| format!("configuration {}", options.config.display()))?;
-    for warning in apply_realtime(&options.realtime) {
-        tracing::warn!("{warning}; carrying on without it");
-    }
     if let Some(mode) = EstimatorPipeline::mode_refused(&config) {
         tracing::warn!(
             ?mode,
@@ -149,6 +146,11 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
     let fix_guard = waitset
         .attach_notification(fix_in.listener())
         .map_err(|e| anyhow::anyhow!("attaching the GNSS listener: {e:?}"))?;
+    // After every shared-memory segment is mapped: with MCL_FUTURE a later mapping beyond
+    // RLIMIT_MEMLOCK would fail.
+    for warning in apply_realtime(&options.realtime) {
+        tracing::warn!("{warning}; carrying on without it");
+    }
     tracing::info!(
         raw = names.raw_imu,
         gnss = names.gnss_fix,
@@ -166,26 +168,30 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         logged: PipelineCounters::default(),
         input_live: false,
     };
-    let mut failure: Option<anyhow::Error> = None;
-    let result = waitset.wait_and_process(|id| {
-        if id.has_event_from(&raw_guard) || id.has_event_from(&fix_guard) {
-            if let Err(e) = state.on_input(&raw_in, &fix_in, &mut pipeline, &mut nav_out) {
-                failure = Some(e);
-                return CallbackProgression::Stop;
+    // The callback stops the wait only for the stop flag or a failure; a wait interrupted by
+    // a signal is resumed unless the flag is set.
+    while !stop.load(Ordering::Relaxed) {
+        let mut failure: Option<anyhow::Error> = None;
+        let result = waitset.wait_and_process(|id| {
+            if id.has_event_from(&raw_guard) || id.has_event_from(&fix_guard) {
+                if let Err(e) = state.on_input(&raw_in, &fix_in, &mut pipeline, &mut nav_out) {
+                    failure = Some(e);
+                    return CallbackProgression::Stop;
+                }
             }
-        }
-        if id.has_event_from(&tick) {
-            if stop.load(Ordering::Relaxed) {
-                return CallbackProgression::Stop;
+            if id.has_event_from(&tick) {
+                if stop.load(Ordering::Relaxed) {
+                    return CallbackProgression::Stop;
+                }
+                state.on_tick(&pipeline, &mut health_out);
             }
-            state.on_tick(&pipeline, &mut health_out);
+            CallbackProgression::Continue
+        });
+        if let Some(e) = failure {
+            return Err(e);
         }
-        CallbackProgression::Continue
-    });
-    if let Some(e) = failure {
-        return Err(e);
+        result.map_err(|e| anyhow::anyhow!("waiting: {e:?}"))?;
     }
-    result.map_err(|e| anyhow::anyhow!("waiting: {e:?}"))?;
     state.summary.counters = *pipeline.counters();
     tracing::info!(
         solutions = state.summary.solutions,

@@ -502,7 +502,11 @@ fn hostile_messages_are_counted_and_change_nothing_else() {
 #[test]
 fn a_clean_stop_leaves_no_shared_memory_behind() {
     let setup = Setup::new("stop");
-    let estimator = Estimator::spawn(&setup, &["--mlockall", "--sched-fifo", "10", "--cpu", "0"]);
+    // CPU 1000 does not exist here: refused, and the process carries on.
+    let estimator = Estimator::spawn(
+        &setup,
+        &["--mlockall", "--sched-fifo", "10", "--cpu", "1000"],
+    );
     {
         let node = setup.node();
         let names = ins_config::ServiceNames::default();
@@ -523,7 +527,9 @@ fn a_clean_stop_leaves_no_shared_memory_behind() {
     assert!(!iceoryx2_files(&setup.prefix).is_empty());
     let (ok, log) = estimator.terminate();
     assert!(ok, "{log}");
-    // Real-time settings a test user may not have: refused with a warning, not fatal.
+    // Real-time settings refused are a warning, not fatal.
+    assert!(log.contains("CPU affinity 1000 refused"), "{log}");
+    assert!(log.contains("carrying on without it"), "{log}");
     assert!(log.contains("estimator running"), "{log}");
     // Left: only iceoryx2's counter of node ids for the prefix, kept by design.
     let left = iceoryx2_files(&setup.prefix);
