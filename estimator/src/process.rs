@@ -62,6 +62,9 @@ pub struct Summary {
     pub solutions: u64,
     /// Publish failures (solution or health).
     pub send_errors: u64,
+    /// Failures receiving from or waiting on an input (a publisher gone mid-sample, say);
+    /// the loop carries on.
+    pub receive_errors: u64,
 }
 
 /// Applies what `options` ask; returns the warnings for what was refused.
@@ -167,17 +170,14 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         next_health_ns: 0,
         logged: PipelineCounters::default(),
         input_live: false,
+        receive_failing: false,
     };
-    // The callback stops the wait only for the stop flag or a failure; a wait interrupted by
-    // a signal is resumed unless the flag is set.
+    // The callback stops the wait only for the stop flag; a wait interrupted by a signal is
+    // resumed unless the flag is set.
     while !stop.load(Ordering::Relaxed) {
-        let mut failure: Option<anyhow::Error> = None;
         let result = waitset.wait_and_process(|id| {
             if id.has_event_from(&raw_guard) || id.has_event_from(&fix_guard) {
-                if let Err(e) = state.on_input(&raw_in, &fix_in, &mut pipeline, &mut nav_out) {
-                    failure = Some(e);
-                    return CallbackProgression::Stop;
-                }
+                state.on_input(&raw_in, &fix_in, &mut pipeline, &mut nav_out);
             }
             if id.has_event_from(&tick) {
                 if stop.load(Ordering::Relaxed) {
@@ -187,15 +187,13 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
             }
             CallbackProgression::Continue
         });
-        if let Some(e) = failure {
-            return Err(e);
-        }
         result.map_err(|e| anyhow::anyhow!("waiting: {e:?}"))?;
     }
     state.summary.counters = *pipeline.counters();
     tracing::info!(
         solutions = state.summary.solutions,
         send_errors = state.summary.send_errors,
+        receive_errors = state.summary.receive_errors,
         counters = ?state.summary.counters,
         "estimator stopping"
     );
@@ -210,6 +208,7 @@ struct LoopState {
     next_health_ns: u64,
     logged: PipelineCounters,
     input_live: bool,
+    receive_failing: bool,
 }
 
 impl LoopState {
@@ -219,26 +218,42 @@ impl LoopState {
         fix_in: &Receiver<GnssFix>,
         pipeline: &mut EstimatorPipeline,
         nav_out: &mut Sender<NavSolution>,
-    ) -> Result<()> {
+    ) {
         // Raw samples first, then fixes: every fix published before a buffered sample is then
         // in the pipeline before the sample is processed. A batch larger than the buffer (the
         // subscriber's own queue size) has its oldest processed as it comes.
-        raw_in.drain(|raw| {
+        let raw = raw_in.drain(|raw| {
             if self.batch.len() == self.batch.capacity() {
                 if let Some(oldest) = self.batch.pop_front() {
                     self.process(&oldest, pipeline, nav_out);
                 }
             }
             self.batch.push_back(*raw);
-        })?;
-        fix_in.drain(|fix| {
+        });
+        self.receive_result("raw samples", raw);
+        let fixes = fix_in.drain(|fix| {
             // Refusals are counted by the pipeline and logged on the tick.
             let _ = pipeline.push_fix(fix);
-        })?;
+        });
+        self.receive_result("GNSS fixes", fixes);
         while let Some(raw) = self.batch.pop_front() {
             self.process(&raw, pipeline, nav_out);
         }
-        Ok(())
+    }
+
+    /// Counts a failed drain and logs the first of a run of them: the input's publisher may
+    /// have gone mid-sample; what was received stays used, the next wake tries again.
+    fn receive_result(&mut self, what: &str, result: Result<usize, ins_ipc::ReceiveError>) {
+        match result {
+            Ok(_) => self.receive_failing = false,
+            Err(e) => {
+                self.summary.receive_errors += 1;
+                if !self.receive_failing {
+                    tracing::warn!("receiving {what}: {e}; carrying on");
+                }
+                self.receive_failing = true;
+            }
+        }
     }
 
     fn process(
