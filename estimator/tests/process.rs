@@ -649,3 +649,75 @@ fn a_killed_estimator_restarts_on_what_it_left() {
     assert!(ok, "{log}");
     assert!(!log.contains("ERROR"), "{log}");
 }
+
+/// Set in the environment of this test binary run as a child: the prefix to publish on.
+const CHILD_PREFIX_ENV: &str = "INS_ESTIMATOR_TEST_PUBLISHER_PREFIX";
+/// With it, the configuration the child simulates the drive from.
+const CHILD_CONFIG_ENV: &str = "INS_ESTIMATOR_TEST_PUBLISHER_CONFIG";
+
+/// Not a test of its own: the input publisher run as a separate process (this binary again) by
+/// `a_killed_input_publisher_is_survived`, publishing the drive over and over at 4 times real
+/// time until killed. Returns at once when not run that way.
+#[test]
+#[ignore = "run as a child process by a_killed_input_publisher_is_survived"]
+fn publisher_child() {
+    let (Ok(prefix), Ok(config)) = (
+        std::env::var(CHILD_PREFIX_ENV),
+        std::env::var(CHILD_CONFIG_ENV),
+    ) else {
+        return;
+    };
+    let inputs = drive(Path::new(&config), 20.0);
+    let cfg = iceoryx2_config(&Iceoryx2Config::default(), Some(&prefix)).unwrap();
+    let node = create_node(&cfg, "test-publisher").unwrap();
+    let mut feed = Feed::open(&node);
+    loop {
+        for input in &inputs {
+            feed.publish(std::slice::from_ref(input));
+            if matches!(input, Input::Raw(_)) {
+                // 16 Hz at 4 times real time.
+                std::thread::sleep(Duration::from_micros(15_625));
+            }
+        }
+    }
+}
+
+#[test]
+fn a_killed_input_publisher_is_survived() {
+    let setup = Setup::new("pubkill");
+    let node = setup.node();
+    let mut ends = Ends::open(&node);
+    let mut estimator = Estimator::spawn(&setup, &[]);
+    ends.wait_for_health("the estimator's first health", |_| true);
+    let spawn_child = || {
+        Command::new(std::env::current_exe().unwrap())
+            .args(["--exact", "publisher_child", "--ignored", "--nocapture"])
+            .env(CHILD_PREFIX_ENV, &setup.prefix)
+            .env(CHILD_CONFIG_ENV, &setup.config)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .unwrap()
+    };
+    for run in 0..2 {
+        let mut child = spawn_child();
+        let before = ends.solutions.len();
+        wait_for(&format!("solutions from publisher run {run}"), || {
+            ends.receive();
+            ends.solutions.len() > before + 50
+        });
+        // Killed while publishing: whatever it left half-written must not stop the estimator.
+        // SAFETY: kill(2) on our own child's pid.
+        unsafe { libc::kill(child.id() as i32, libc::SIGKILL) };
+        child.wait().unwrap();
+        ends.wait_for_health("health saying the input is gone", |h| {
+            h.filter_state == FILTER_STATE_WAITING
+        });
+        assert!(estimator.running());
+    }
+    // The second run's drive started from board time 0 again: a new timeline.
+    ends.wait_for_health("health counting the new timeline", |h| h.filter_resets >= 1);
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    assert!(log.contains("timeline_restarts: 1"), "{log}");
+}
