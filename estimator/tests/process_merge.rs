@@ -169,7 +169,10 @@ fn utc_follows_board_time_and_the_origin_is_the_first_position() {
         let utc_ns = pair[1].utc_unix_ns - pair[0].utc_unix_ns;
         // The anchor moves with each fix, whose place on the board's timeline carries the
         // receiver's latency jitter (5 ms in the simulator): within 10 ms of board time.
-        assert!((utc_ns - board_ns).abs() < 10_000_000, "{utc_ns} {board_ns}");
+        assert!(
+            (utc_ns - board_ns).abs() < 10_000_000,
+            "{utc_ns} {board_ns}"
+        );
     }
 }
 
