@@ -1,11 +1,12 @@
 //! The estimator: per-sensor primary Kalman filters (offset and sensitivity drift, paper §4)
 //! feeding a secondary strapdown navigation filter (quaternion attitude, NED navigation frame).
 //!
-//! What exists now: the estimator's own WGS-84 Earth model ([`earth`]) and the strapdown
-//! mechanisation ([`strapdown`]), which carries position, velocity and attitude from one IMU
-//! sample to the next from rates or from increments, and readers and a writer for the KF-GINS
-//! text formats ([`kfgins`]). Still to come: the secondary filter and
-//! replay (issue 5), the primary filters (issue 6), the process (issue 7).
+//! What exists: the WGS-84 Earth model ([`earth`]); the strapdown mechanisation
+//! ([`strapdown`]); the secondary filter ([`navigator`], on the error-state filter [`eskf`] and
+//! the gate quantiles [`chi2`]) with its configuration from an installation's ([`setup`]); the
+//! KF-GINS text formats ([`kfgins`]); and the process: messages to filter inputs ([`inputs`]),
+//! the logic between the messages ([`pipeline`]) and the I/O loop ([`process`]). Still to come:
+//! the primary filters (issue 6), which replace the nominal calibration in [`inputs`].
 
 pub mod chi2;
 pub mod earth;
