@@ -543,6 +543,31 @@ impl ErrorStateFilter {
                 }
             }
         }
+        // Positive definite, not only plausible element by element: a Cholesky factorisation
+        // (static, no allocation) must exist; if rounding broke it, the diagonal is raised a
+        // little at a time, and as a last resort the correlations are dropped. States held at
+        // zero variance (frozen, or a heading not known yet) have zero rows after the clipping
+        // above and take no part: they stand in as 1 for the factorisation.
+        let held = self.p.diagonal().map(|v| if v == 0.0 { 1.0 } else { 0.0 });
+        let factorisable =
+            |p: &Covariance| (p + Covariance::from_diagonal(&held)).cholesky().is_some();
+        if !factorisable(&self.p) {
+            repaired = true;
+            let diagonal = self.p.diagonal();
+            let mut fixed = false;
+            for k in 0..8 {
+                let trial =
+                    self.p + Covariance::from_diagonal(&(diagonal * (1e-9 * 10f64.powi(k))));
+                if factorisable(&trial) {
+                    self.p = trial;
+                    fixed = true;
+                    break;
+                }
+            }
+            if !fixed {
+                self.p = Covariance::from_diagonal(&diagonal);
+            }
+        }
         if repaired {
             self.covariance_repairs += 1;
         }
@@ -675,6 +700,24 @@ mod tests {
             "{outcome:?}"
         );
         assert_eq!(state, before);
+    }
+
+    /// A symmetric matrix with plausible elements that is not positive definite is repaired
+    /// into one that is.
+    #[test]
+    fn conditioning_restores_positive_definiteness() {
+        let mut p0 = Covariance::from_diagonal_element(1.0);
+        // Three states pairwise correlated at -0.9: no covariance can be that.
+        for (i, j) in [(0, 1), (0, 2), (1, 2)] {
+            p0[(i, j)] = -0.9;
+            p0[(j, i)] = -0.9;
+        }
+        assert!(p0.cholesky().is_none());
+        let mut filter = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
+        assert!(filter.condition());
+        let block = filter.covariance().fixed_view::<3, 3>(0, 0).into_owned();
+        assert!(block.cholesky().is_some(), "{block}");
+        assert!(!filter.condition(), "a repaired covariance needs no repair");
     }
 
     #[test]
