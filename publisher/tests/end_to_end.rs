@@ -31,22 +31,21 @@ const PAPER_CONFIG: &str = concat!(
 /// replay published at once loses nothing however slowly the estimator is scheduled.
 const DRIVE_S: f64 = 40.0;
 
-/// `ins-estimator` of this workspace's debug build, built first if missing (a test of this
-/// crate cannot name another crate's binary).
+/// `ins-estimator` of this workspace's debug build (a test of this crate cannot name another
+/// crate's binary), built first: a binary older than the library this test compares it with
+/// would fail the test for nothing (a no-op when it is current).
 fn estimator_exe() -> PathBuf {
     let target = std::env::var_os("CARGO_TARGET_DIR")
         .map(PathBuf::from)
         .unwrap_or_else(|| Path::new(env!("CARGO_MANIFEST_DIR")).join("../target"));
     let exe = target.join("debug/ins-estimator");
-    if !exe.exists() {
-        let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
-        let status = Command::new(cargo)
-            .args(["build", "-p", "ins-estimator", "--bin", "ins-estimator"])
-            .current_dir(env!("CARGO_MANIFEST_DIR"))
-            .status()
-            .unwrap();
-        assert!(status.success(), "cargo build -p ins-estimator failed");
-    }
+    let cargo = std::env::var_os("CARGO").unwrap_or_else(|| "cargo".into());
+    let status = Command::new(cargo)
+        .args(["build", "-p", "ins-estimator", "--bin", "ins-estimator"])
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .status()
+        .unwrap();
+    assert!(status.success(), "cargo build -p ins-estimator failed");
     assert!(exe.exists(), "{} missing after the build", exe.display());
     exe
 }
