@@ -403,7 +403,7 @@ impl ErrorStateFilter {
         self.a = Covariance::zeros();
         self.q_diag = StateVector::zeros();
         self.accumulated_s = 0.0;
-        self.condition()
+        self.condition(false)
     }
 
     /// The transition over the pending interval, `Φ = e^A ≈ I + A + A²/2`, `A = ∫F dt`.
@@ -441,7 +441,7 @@ impl ErrorStateFilter {
         // P − K·S·Kᵀ (= (I − K·H)·P), symmetrised and conditioned after: a tenth of the
         // Joseph form's cost, and the conditioning catches what rounding could break.
         self.p -= k * s * k.transpose();
-        self.condition();
+        self.condition(true);
         self.feed_back(nav, &dx);
         UpdateOutcome::Accepted { test_ratio }
     }
@@ -515,7 +515,7 @@ impl ErrorStateFilter {
     /// Symmetrises and repairs the covariance: a non-finite or negative variance is set to
     /// its floor with its correlations removed, a correlation beyond ±1 is clipped. Returns
     /// whether anything needed repair.
-    fn condition(&mut self) -> bool {
+    fn condition(&mut self, check_definite: bool) -> bool {
         self.symmetrise();
         let mut repaired = false;
         for i in 0..N {
@@ -543,15 +543,17 @@ impl ErrorStateFilter {
                 }
             }
         }
-        // Positive definite, not only plausible element by element: a Cholesky factorisation
-        // (static, no allocation) must exist; if rounding broke it, the diagonal is raised a
-        // little at a time, and as a last resort the correlations are dropped. States held at
+        // Positive definite, not only plausible element by element: after an update (where
+        // the subtraction can break it; `Φ·P·Φᵀ + Q` cannot, up to what the element checks
+        // catch) a Cholesky factorisation (static, no allocation) must exist; if rounding broke
+        // it, the diagonal is raised a little at a time, and as a last resort the correlations
+        // are dropped. States held at
         // zero variance (frozen, or a heading not known yet) have zero rows after the clipping
         // above and take no part: they stand in as 1 for the factorisation.
         let held = self.p.diagonal().map(|v| if v == 0.0 { 1.0 } else { 0.0 });
         let factorisable =
             |p: &Covariance| (p + Covariance::from_diagonal(&held)).cholesky().is_some();
-        if !factorisable(&self.p) {
+        if check_definite && !factorisable(&self.p) {
             repaired = true;
             let diagonal = self.p.diagonal();
             let mut fixed = false;
@@ -714,10 +716,13 @@ mod tests {
         }
         assert!(p0.cholesky().is_none());
         let mut filter = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
-        assert!(filter.condition());
+        assert!(filter.condition(true));
         let block = filter.covariance().fixed_view::<3, 3>(0, 0).into_owned();
         assert!(block.cholesky().is_some(), "{block}");
-        assert!(!filter.condition(), "a repaired covariance needs no repair");
+        assert!(
+            !filter.condition(true),
+            "a repaired covariance needs no repair"
+        );
     }
 
     #[test]
@@ -726,10 +731,10 @@ mod tests {
         p0[(3, 3)] = -1.0;
         p0[(4, 5)] = f64::NAN;
         let mut filter = ErrorStateFilter::new(p0, noise(), SensorErrors::default());
-        assert!(filter.condition());
+        assert!(filter.condition(true));
         assert!(filter.covariance().iter().all(|x| x.is_finite()));
         assert!(filter.covariance()[(3, 3)] > 0.0);
         assert_eq!(filter.covariance_repairs, 1);
-        assert!(!filter.condition());
+        assert!(!filter.condition(true));
     }
 }
