@@ -67,6 +67,24 @@ pub struct Summary {
     pub receive_errors: u64,
 }
 
+impl RealtimeOptions {
+    /// These (the command line's) over the configuration's `[realtime]`: a setting given on
+    /// either is applied, the command line's value winning.
+    pub fn over(&self, config: &ins_config::RealtimeConfig) -> Self {
+        Self {
+            mlockall: self.mlockall || config.lock_memory,
+            sched_fifo: self.sched_fifo.or_else(|| {
+                config
+                    .sched_fifo_priority
+                    .and_then(|p| i32::try_from(p).ok())
+            }),
+            cpu: self
+                .cpu
+                .or_else(|| config.cpu.and_then(|c| usize::try_from(c).ok())),
+        }
+    }
+}
+
 /// Applies what `options` ask; returns the warnings for what was refused.
 pub fn apply_realtime(options: &RealtimeOptions) -> Vec<String> {
     let mut refused = Vec::new();
@@ -151,7 +169,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         .map_err(|e| anyhow::anyhow!("attaching the GNSS listener: {e:?}"))?;
     // After every shared-memory segment is mapped: with MCL_FUTURE a later mapping beyond
     // RLIMIT_MEMLOCK would fail.
-    for warning in apply_realtime(&options.realtime) {
+    for warning in apply_realtime(&options.realtime.over(config.realtime())) {
         tracing::warn!("{warning}; carrying on without it");
     }
     tracing::info!(
@@ -317,5 +335,36 @@ impl LoopState {
             );
             self.logged = counters;
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn command_line_realtime_settings_win_over_the_configuration() {
+        let config = ins_config::RealtimeConfig {
+            lock_memory: true,
+            sched_fifo_priority: Some(10),
+            cpu: Some(1),
+        };
+        let none = RealtimeOptions {
+            mlockall: false,
+            sched_fifo: None,
+            cpu: None,
+        };
+        let merged = none.over(&config);
+        assert!(merged.mlockall);
+        assert_eq!((merged.sched_fifo, merged.cpu), (Some(10), Some(1)));
+        let cli = RealtimeOptions {
+            mlockall: false,
+            sched_fifo: Some(50),
+            cpu: Some(0),
+        };
+        let merged = cli.over(&ins_config::RealtimeConfig::default());
+        assert!(!merged.mlockall);
+        assert_eq!((merged.sched_fifo, merged.cpu), (Some(50), Some(0)));
+        assert_eq!(cli.over(&config).sched_fifo, Some(50));
     }
 }

@@ -19,13 +19,15 @@ struct Args {
     /// iceoryx2 `global.prefix`, overriding the configuration's.
     #[arg(long)]
     iceoryx2_prefix: Option<String>,
-    /// Lock all memory (mlockall); a refusal is logged and ignored.
+    /// Lock all memory (mlockall), as `realtime.lock_memory` does; a refusal is logged and
+    /// ignored.
     #[arg(long)]
     mlockall: bool,
-    /// Run under SCHED_FIFO at this priority (1 to 99); a refusal is logged and ignored.
+    /// Run under SCHED_FIFO at this priority (1 to 99), over `realtime.sched_fifo_priority`;
+    /// a refusal is logged and ignored.
     #[arg(long, value_parser = clap::value_parser!(i32).range(1..=99))]
     sched_fifo: Option<i32>,
-    /// Pin the process to this CPU; a refusal is logged and ignored.
+    /// Pin the process to this CPU, over `realtime.cpu`; a refusal is logged and ignored.
     #[arg(long)]
     cpu: Option<usize>,
 }

@@ -16,6 +16,7 @@ use crate::filter::FilterConfig;
 use crate::gnss::{GnssConfig, GnssSource, MAX_LATENCY_S};
 use crate::ipc::Iceoryx2Config;
 use crate::mounting::MountingConfig;
+use crate::realtime::RealtimeConfig;
 use crate::sensor_set::{SensorSet, detect};
 use crate::span_index::SpanIndex;
 use crate::storage::StorageConfig;
@@ -26,7 +27,7 @@ pub const MAX_FILE_BYTES: u64 = 1 << 20;
 /// With the reduced set the x accelerometer must be longitudinal: warn above this rotation.
 const REDUCED_SET_MAX_MOUNTING_DEG: f64 = 5.0;
 
-const TOP_LEVEL_KEYS: &str = "board, channel, gnss, mounting, filter, iceoryx2, storage";
+const TOP_LEVEL_KEYS: &str = "board, channel, gnss, mounting, filter, iceoryx2, storage, realtime";
 
 /// The configuration file as written: one TOML document with these tables.
 ///
@@ -46,6 +47,8 @@ pub struct ConfigFile {
     pub iceoryx2: Iceoryx2Config,
     /// `[storage]`; without it, no state file and no recording.
     pub storage: StorageConfig,
+    /// `[realtime]`; without it, normal scheduling and no memory locking.
+    pub realtime: RealtimeConfig,
     /// `[[channel]]`, one table per board channel that is connected (at least one).
     #[serde(rename = "channel")]
     pub channels: Vec<ChannelConfig>,
@@ -164,6 +167,11 @@ impl Config {
         &self.file.storage
     }
 
+    /// `[realtime]`.
+    pub fn realtime(&self) -> &RealtimeConfig {
+        &self.file.realtime
+    }
+
     /// Every board channel, `board.channels` of them, in SAMPLE-frame order
     /// (`channels()[i].index == i`); channels the file does not list are `Unused`.
     pub fn channels(&self) -> &[Channel] {
@@ -196,6 +204,7 @@ fn sections(document: DeTable<'_>, index: &SpanIndex, report: &mut Report) -> Op
     let mut filter = None;
     let mut iceoryx2 = None;
     let mut storage = None;
+    let mut realtime = None;
     let mut channels = None;
     let (mut board_seen, mut channels_seen) = (false, false);
     for (key, value) in document {
@@ -209,6 +218,7 @@ fn sections(document: DeTable<'_>, index: &SpanIndex, report: &mut Report) -> Op
             "filter" => filter = section(value, key, index, report),
             "iceoryx2" => iceoryx2 = section(value, key, index, report),
             "storage" => storage = section(value, key, index, report),
+            "realtime" => realtime = section(value, key, index, report),
             "channel" => channels = channel_tables(value, index, report),
             other => report.error(
                 other,
@@ -238,6 +248,7 @@ fn sections(document: DeTable<'_>, index: &SpanIndex, report: &mut Report) -> Op
         filter: filter.unwrap_or_default(),
         iceoryx2: iceoryx2.unwrap_or_default(),
         storage: storage.unwrap_or_default(),
+        realtime: realtime.unwrap_or_default(),
         channels: channels?,
     })
 }
@@ -306,6 +317,7 @@ fn check(file: ConfigFile, mut report: Report) -> Result<Config, Report> {
         .validate(valid_period_s, gnss_latency_s, &mut report);
     file.iceoryx2.validate(&mut report);
     file.storage.validate(&mut report);
+    file.realtime.validate(&mut report);
 
     let channels = check_channels(&file, board_checks, &mut report);
     let sensor_set = channels.as_ref().and_then(|channels| {

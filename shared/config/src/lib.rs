@@ -20,6 +20,7 @@ mod filter;
 mod gnss;
 mod ipc;
 mod mounting;
+mod realtime;
 mod sensor_set;
 mod span_index;
 mod storage;
@@ -41,6 +42,7 @@ pub use filter::{FilterConfig, FilterMode};
 pub use gnss::{GnssConfig, GnssSource};
 pub use ipc::{Iceoryx2Config, ServiceNames};
 pub use mounting::MountingConfig;
+pub use realtime::RealtimeConfig;
 pub use sensor_set::SensorSet;
 pub use storage::StorageConfig;
 pub use units::{

@@ -877,3 +877,27 @@ fn a_slow_link_does_not_hide_channel_errors() {
     let keys: Vec<&str> = errors.iter().map(|e| e.key.as_str()).collect();
     assert_eq!(keys, ["board.baud", "channel[3].index"], "{errors}");
 }
+
+#[test]
+fn realtime_settings_are_optional_and_checked() {
+    let config = Config::from_toml_str(&paper_text()).unwrap();
+    assert_eq!(config.realtime(), &ins_config::RealtimeConfig::default());
+    let text = format!(
+        "{}\n[realtime]\nlock_memory = true\nsched_fifo_priority = 40\ncpu = 1\n",
+        paper_text()
+    );
+    let config = Config::from_toml_str(&text).unwrap();
+    assert!(config.realtime().lock_memory);
+    assert_eq!(config.realtime().sched_fifo_priority, Some(40));
+    assert_eq!(config.realtime().cpu, Some(1));
+    for bad in [
+        "sched_fifo_priority = 0",
+        "sched_fifo_priority = 100",
+        "cpu = 5000",
+        "nice = 3",
+    ] {
+        let text = format!("{}\n[realtime]\n{bad}\n", paper_text());
+        let errors = errors_of(&text);
+        assert!(errors.to_string().contains("realtime"), "{bad}: {errors}");
+    }
+}
