@@ -43,7 +43,11 @@ fn urban_with_a_30_s_outage() {
             c.gnss_position_accepted > 250 && c.constraint_updates > 2000,
             "{c:?}"
         );
-        assert_eq!(c.nan_guard_trips + c.filter_resets + c.covariance_repairs, 0, "{c:?}");
+        assert_eq!(
+            c.nan_guard_trips + c.filter_resets + c.covariance_repairs,
+            0,
+            "{c:?}"
+        );
     }
 }
 
