@@ -8,12 +8,10 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)] // test code
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use ins_acquisition::clock::{
     BoardClockMapping, ClockParams, ClockParamsError, ClockState, Discontinuity, ObserveOutcome,
 };
+use ins_tests::alloc::{CountingAllocator, allocations_in};
 use proptest::prelude::*;
 use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -27,31 +25,8 @@ const MODEL_MIN_DELAY_S: f64 = 1.1e-3;
 
 // ---- a counting allocator, so the per-sample path is shown not to allocate ----
 
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator; the counters are const-initialised thread-locals
-// that never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.with(|a| a.set(a.get() + 1));
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as ours.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 // ---- the delay model ----
 
@@ -472,16 +447,16 @@ fn observe_does_not_allocate() {
             last
         })
         .collect();
-    COUNTING.with(|c| c.set(true));
-    for (k, &host) in (0_u64..).zip(&rx) {
-        mapping.observe(k * 1_000, host);
-        let _ = mapping.board_to_host_ns(k * 1_000);
-        let _ = mapping.quality();
-    }
-    mapping.clock_jump();
-    mapping.observe(0, u64::MAX);
-    COUNTING.with(|c| c.set(false));
-    assert_eq!(ALLOCATIONS.with(Cell::get), 0);
+    let allocations = allocations_in(|| {
+        for (k, &host) in (0_u64..).zip(&rx) {
+            mapping.observe(k * 1_000, host);
+            let _ = mapping.board_to_host_ns(k * 1_000);
+            let _ = mapping.quality();
+        }
+        mapping.clock_jump();
+        mapping.observe(0, u64::MAX);
+    });
+    assert_eq!(allocations, 0);
     let c = mapping.quality().counters;
     assert_eq!(c.accepted + c.settling, 20_001);
     assert_eq!(c.settling, 500, "the first 0.5 s");

@@ -6,45 +6,20 @@
 
 mod common;
 
-use std::alloc::{GlobalAlloc, Layout, System};
-use std::cell::Cell;
-
 use common::*;
 use ins_acquisition::pipeline::{Notice, Pipeline, PipelineConfig, Sink, VoltsSource};
 use ins_messages::{
     GnssFix, RAW_STATUS_AFTER_RESET, RAW_STATUS_BOARD_INFO_KNOWN, RAW_STATUS_GAP_BEFORE,
     RAW_STATUS_TIME_MAPPING_LEARNING, RawImuSample,
 };
+use ins_tests::alloc::{CountingAllocator, allocations_in};
 use ins_wire::frame::{FLAG_FIRST_AFTER_RESET, encode_board_info, encode_sample};
 use ins_wire::recording::Stream;
 use ins_wire::{BoardInfo, Sample};
 use proptest::prelude::*;
 
-struct Counting;
-
-thread_local! {
-    static COUNTING: Cell<bool> = const { Cell::new(false) };
-    static ALLOCATIONS: Cell<u64> = const { Cell::new(0) };
-}
-
-// SAFETY: forwards to the system allocator; the counters are const-initialised thread-locals
-// that never allocate.
-unsafe impl GlobalAlloc for Counting {
-    unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
-        if COUNTING.with(Cell::get) {
-            ALLOCATIONS.with(|a| a.set(a.get() + 1));
-        }
-        // SAFETY: same contract as ours.
-        unsafe { System.alloc(layout) }
-    }
-    unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
-        // SAFETY: same contract as ours.
-        unsafe { System.dealloc(ptr, layout) }
-    }
-}
-
 #[global_allocator]
-static GLOBAL: Counting = Counting;
+static GLOBAL: CountingAllocator = CountingAllocator;
 
 /// Keeps what came out, in preallocated vectors.
 #[derive(Default)]
@@ -214,10 +189,7 @@ fn the_sample_path_does_not_allocate() {
     };
     feed_all(&mut p, &mut out, warmup);
     let before = out.raw.len();
-    COUNTING.with(|c| c.set(true));
-    feed_all(&mut p, &mut out, rest);
-    COUNTING.with(|c| c.set(false));
-    let allocations = ALLOCATIONS.with(Cell::get);
+    let allocations = allocations_in(|| feed_all(&mut p, &mut out, rest));
     assert!(
         out.raw.len() - before > 9_000,
         "{} samples",
