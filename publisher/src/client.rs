@@ -220,6 +220,9 @@ impl PoseClient {
         self.stats.missed = self.stats.missed.saturating_add(step.missed);
         if step.restarted {
             self.stats.publisher_restarts += 1;
+            // The new publisher has its own store (or will have it once the old one is let
+            // go of: a store kept open here would keep the dead publisher's alive).
+            self.store = None;
         }
         self.latest = Some(*pose);
         // A stale pose is news however soon it follows the last one.

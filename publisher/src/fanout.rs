@@ -89,7 +89,7 @@ pub enum FanoutError {
 /// State of the fan-out apart from its inputs (which the WaitSet borrows).
 struct State {
     pose: PoseOutput,
-    store: StoreWriter,
+    store: RetryingStore,
     monitor: StalenessMonitor,
     nav_seq: SeqTracker,
     health: PublisherHealth,
@@ -129,7 +129,8 @@ impl State {
         }
         self.publish(nav, 0, now_ns);
         self.last_pose = Some(*nav);
-        self.store.set_calibration(Calibration::from_nav(nav));
+        self.store
+            .with(|s| s.set_calibration(Calibration::from_nav(nav)));
         if let Some(nmea) = &self.nmea {
             if self.nmea_rate.accept(nav.header.host_time_ns) {
                 nmea.offer(nav, false);
@@ -161,6 +162,7 @@ impl State {
                 tracing::info!(removed = cleanup.cleanups, "cleaned up after dead nodes");
             }
             self.health.dead_node_cleanups += cleanup.cleanups;
+            self.store.retry(node);
         }
     }
 
@@ -187,7 +189,63 @@ impl State {
             h.nmea_errors = c.errors.load(Ordering::Relaxed);
         }
         h.status = status;
-        self.store.set_publisher_health(*h);
+        self.store.with(|s| s.set_publisher_health(*h));
+    }
+}
+
+/// The store, created again on the cleanup tick while it cannot be: a store that readers keep
+/// alive past a publisher killed while writing cannot be written again until they let go of it
+/// (iceoryx2 0.10, eclipse-iceoryx/iceoryx2#2008), and the pose must flow meanwhile.
+struct RetryingStore {
+    name: String,
+    writer: Option<StoreWriter>,
+    failures: u64,
+}
+
+impl RetryingStore {
+    fn create(node: &Node<ipc::Service>, name: &str) -> Self {
+        let mut store = Self {
+            name: name.to_owned(),
+            writer: None,
+            failures: 0,
+        };
+        store.retry(node);
+        store
+    }
+
+    /// Creates the store if it is not there yet; the first failure is a warning, the rest
+    /// are counted and the success says how many there were.
+    fn retry(&mut self, node: &Node<ipc::Service>) {
+        if self.writer.is_some() {
+            return;
+        }
+        match StoreWriter::create(node, &self.name) {
+            Ok(writer) => {
+                if self.failures > 0 {
+                    tracing::info!(
+                        store = self.name,
+                        attempts = self.failures + 1,
+                        "store created"
+                    );
+                }
+                self.writer = Some(writer);
+            }
+            Err(e) => {
+                if self.failures == 0 {
+                    tracing::warn!(
+                        store = self.name,
+                        "{e}; the pose is published without the store, retried every second"
+                    );
+                }
+                self.failures += 1;
+            }
+        }
+    }
+
+    fn with(&self, write: impl FnOnce(&StoreWriter)) {
+        if let Some(writer) = &self.writer {
+            write(writer);
+        }
     }
 }
 
@@ -217,7 +275,7 @@ pub fn run(
     };
     let mut state = State {
         pose: PoseOutput::create(node, &settings.pose_service, settings.limits)?,
-        store: StoreWriter::create(node, &settings.store_service)?,
+        store: RetryingStore::create(node, &settings.store_service),
         monitor: StalenessMonitor::new(settings.stale_timeout_ns),
         nav_seq: SeqTracker::new(),
         health: PublisherHealth::default(),
@@ -306,7 +364,7 @@ fn wait_loop(
             if let (Some(input), Some(guard)) = (inputs.health, &health_guard) {
                 if id.has_event_from(guard) {
                     let store = &state.store;
-                    input.drain(|h| store.set_estimator_health(*h))?;
+                    input.drain(|h| store.with(|s| s.set_estimator_health(*h)))?;
                 }
             }
             let now_ns = monotonic_now_ns();

@@ -242,13 +242,18 @@ impl Drop for Proc {
             }
             for _ in 0..200 {
                 if let Ok(Some(_)) = self.child.try_wait() {
-                    return;
+                    break;
                 }
                 std::thread::sleep(Duration::from_millis(10));
             }
         }
         let _ = self.child.kill();
         let _ = self.child.wait();
+        // A failing test shows what its children said (the panic says only what it saw).
+        if std::thread::panicking() {
+            let err = self.stderr_text();
+            eprintln!("--- stderr of {} ---\n{err}", self.name);
+        }
     }
 }
 
@@ -282,10 +287,14 @@ pub fn wait_health(
 ) -> PublisherHealth {
     let mut store: Option<StoreReader> = None;
     let mut last = None;
+    let mut open_error = None;
     let start = std::time::Instant::now();
     while start.elapsed() < GIVE_UP {
         if store.is_none() {
-            store = StoreReader::open(node, ins_publisher::store::DEFAULT_STORE_SERVICE).ok();
+            match StoreReader::open(node, ins_publisher::store::DEFAULT_STORE_SERVICE) {
+                Ok(s) => store = Some(s),
+                Err(e) => open_error = Some(e.to_string()),
+            }
         }
         if let Some(s) = &store {
             let health = s.publisher_health();
@@ -296,7 +305,10 @@ pub fn wait_health(
         }
         std::thread::sleep(Duration::from_millis(10));
     }
-    panic!("gave up waiting for {what}; last publisher health: {last:#?}");
+    panic!(
+        "gave up waiting for {what}; last publisher health: {last:#?}, last error opening the \
+         store: {open_error:?}"
+    );
 }
 
 /// Waits until the publisher has opened the estimator's service.
