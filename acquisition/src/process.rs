@@ -160,6 +160,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<()> {
         config.iceoryx2().services.gnss_fix,
         config.iceoryx2().services.acquisition_health
     );
+    ins_ipc::sd_notify::notify_ready();
     let result = match &options.replay {
         Some(path) => replay(
             path,
@@ -730,6 +731,7 @@ impl Live {
                     self.read_gnss(&mut buf, fds[1].revents, pipeline, outputs);
                 }
             }
+            ins_ipc::sd_notify::notify_watchdog();
             let now = monotonic_now_ns();
             pipeline.poll(now, outputs);
             self.dsp.check_stall(now);

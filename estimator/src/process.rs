@@ -179,6 +179,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         health = names.estimator_health,
         "estimator running"
     );
+    ins_ipc::sd_notify::notify_ready();
 
     let mut state = LoopState {
         batch: VecDeque::with_capacity(ServiceLimits::STREAM.subscriber_buffer_size),
@@ -201,6 +202,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
                 if stop.load(Ordering::Relaxed) {
                     return CallbackProgression::Stop;
                 }
+                ins_ipc::sd_notify::notify_watchdog();
                 state.on_tick(&pipeline, &mut health_out);
             }
             CallbackProgression::Continue

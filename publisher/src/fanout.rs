@@ -291,6 +291,7 @@ pub fn run(
         stale_ms = settings.stale_timeout_ns / 1_000_000,
         "publisher running"
     );
+    ins_ipc::sd_notify::notify_ready();
     let mut nav: Option<Input<NavSolution>> = None;
     let mut health: Option<Input<EstimatorHealth>> = None;
     loop {
@@ -370,6 +371,7 @@ fn wait_loop(
             let now_ns = monotonic_now_ns();
             state.housekeeping(node, now_ns);
             if id.has_event_from(&tick) {
+                ins_ipc::sd_notify::notify_watchdog();
                 state.write_health(inputs.nav.is_some(), now_ns);
                 if stop.load(Ordering::Relaxed) {
                     terminate = true;

@@ -4,6 +4,7 @@
 //! - [`iceoryx2_config`]: the installation's iceoryx2 configuration, or the default with its
 //!   `global.prefix` set; a command-line prefix wins. [`unique_test_prefix`] isolates a test.
 //! - [`create_node`]: a node that first removes what crashed earlier runs left behind.
+//! - [`sd_notify`]: systemd's readiness and watchdog notifications (no-ops outside systemd).
 //! - [`Sender`] / [`Receiver`]: a publish-subscribe service paired with an event service of
 //!   the same name, so that a reader sleeps until data comes instead of polling.
 //!
@@ -50,6 +51,8 @@ use iceoryx2::service::builder::event::EventOpenOrCreateError;
 use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError;
 use ins_messages::{Message, MessageError};
 use thiserror::Error;
+
+pub mod sd_notify;
 
 /// Longest `global.prefix` accepted, bytes (the rule of `ins-config`).
 pub const MAX_PREFIX_BYTES: usize = 32;
