@@ -15,6 +15,7 @@ pub mod inputs;
 pub mod kfgins;
 pub mod navigator;
 pub mod pipeline;
+pub mod primary;
 pub mod process;
 pub mod setup;
 pub mod strapdown;
