@@ -19,6 +19,36 @@ pub enum FilterMode {
     #[default]
     #[serde(rename = "offset+sensitivity")]
     OffsetAndSensitivity,
+    /// No primary filter: the secondary (navigation) filter estimates every sensor's bias
+    /// and scale factor among its own states (the usual loosely coupled INS), for comparison
+    /// with the cascade.
+    #[serde(rename = "joint")]
+    Joint,
+}
+
+impl FilterMode {
+    /// Every mode, in the order the accuracy benchmark reports them.
+    pub const ALL: [Self; 4] = [
+        Self::Fixed,
+        Self::Offset,
+        Self::OffsetAndSensitivity,
+        Self::Joint,
+    ];
+
+    /// The mode as written in the configuration.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Fixed => "fixed",
+            Self::Offset => "offset",
+            Self::OffsetAndSensitivity => "offset+sensitivity",
+            Self::Joint => "joint",
+        }
+    }
+
+    /// Parses a mode as written in the configuration.
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|m| m.name() == name)
+    }
 }
 
 /// `[filter]`: Kalman filter tuning. Units are in the key names.

@@ -170,6 +170,7 @@ typedef struct ins_gnss_fix {
 #define INS_ESTIMATOR_MODE_FIXED 0u              // nominal calibration, no primary filter
 #define INS_ESTIMATOR_MODE_OFFSET 1u             // offset estimated
 #define INS_ESTIMATOR_MODE_OFFSET_SENSITIVITY 2u // offset and sensitivity drift estimated
+#define INS_ESTIMATOR_MODE_JOINT 3u              // navigation filter estimates sensor errors
 
 typedef struct ins_nav_solution {
 #ifdef __cplusplus

@@ -93,6 +93,7 @@ NAV_STATUS_UTC_VALID = 1 << 7  # utc_unix_ns valid
 ESTIMATOR_MODE_FIXED = 0  # nominal calibration, no primary filter
 ESTIMATOR_MODE_OFFSET = 1  # offset estimated
 ESTIMATOR_MODE_OFFSET_SENSITIVITY = 2  # offset and sensitivity drift estimated
+ESTIMATOR_MODE_JOINT = 3  # no primary filter, the navigation filter estimates sensor errors
 
 # ---- Health -----------------------------------------------------------------------------
 

@@ -279,7 +279,7 @@ message_struct! {
         pub last_gnss_vel_test_ratio: f64,
         /// `FILTER_STATE_*` (0..=3).
         pub filter_state: u8,
-        /// `ESTIMATOR_MODE_*` (0..=2).
+        /// `ESTIMATOR_MODE_*` (0..=3).
         pub estimator_mode: u8,
         /// Reserved, 0; ignored when read.
         pub _reserved0: u16,
@@ -294,7 +294,7 @@ impl EstimatorHealth {
         code(
             "estimator_mode",
             self.estimator_mode,
-            crate::ESTIMATOR_MODE_OFFSET_SENSITIVITY,
+            crate::ESTIMATOR_MODE_JOINT,
         )?;
         if self.header.has(EST_STATUS_GNSS_UPDATE_SEEN) {
             non_negative("last_gnss_pos_test_ratio", self.last_gnss_pos_test_ratio)?;

@@ -42,6 +42,9 @@ shared_constants! {
     ESTIMATOR_MODE_OFFSET: u8 = 1;
     /// `estimator_mode`: primary filters estimate offset and sensitivity drift (the paper).
     ESTIMATOR_MODE_OFFSET_SENSITIVITY: u8 = 2;
+    /// `estimator_mode`: no primary filter; the navigation filter estimates the sensor
+    /// errors among its own states (for comparison with the cascade).
+    ESTIMATOR_MODE_JOINT: u8 = 3;
 }
 
 message_struct! {
@@ -121,7 +124,7 @@ message_struct! {
         pub sensitivity_observable_mask: u16,
         /// Number of sensor channels, 1..=16 (the same as the raw samples').
         pub channel_count: u8,
-        /// `ESTIMATOR_MODE_*` (0..=2).
+        /// `ESTIMATOR_MODE_*` (0..=3).
         pub estimator_mode: u8,
         /// Reserved, 0; ignored when read.
         pub _reserved0: u16,
@@ -140,7 +143,7 @@ impl NavSolution {
         code(
             "estimator_mode",
             self.estimator_mode,
-            ESTIMATOR_MODE_OFFSET_SENSITIVITY,
+            ESTIMATOR_MODE_JOINT,
         )?;
 
         angle("lat_rad", self.lat_rad, -FRAC_PI_2, FRAC_PI_2)?;

@@ -355,7 +355,7 @@ fn nav_solution_bad_cases() {
     );
     rejects(
         nav(),
-        |m| m.estimator_mode = 3,
+        |m| m.estimator_mode = 4,
         out_of_range("estimator_mode"),
     );
     rejects(nav(), |m| m.lat_rad = -1.6, out_of_range("lat_rad"));
@@ -499,7 +499,7 @@ fn estimator_health_bad_cases() {
     rejects(est(), |m| m.filter_state = 4, out_of_range("filter_state"));
     rejects(
         est(),
-        |m| m.estimator_mode = 3,
+        |m| m.estimator_mode = 4,
         out_of_range("estimator_mode"),
     );
     rejects(
