@@ -8,9 +8,11 @@
 //! the logic between the messages ([`pipeline`]) and the I/O loop ([`process`]). Still to come:
 //! the primary filters (issue 6), which replace the nominal calibration in [`inputs`].
 
+pub mod cascade;
 pub mod chi2;
 pub mod earth;
 pub mod eskf;
+pub mod estimator;
 pub mod inputs;
 pub mod kfgins;
 pub mod navigator;

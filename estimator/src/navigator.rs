@@ -478,6 +478,9 @@ pub struct Navigator {
     last_rate: Vector3<f64>,
     last_force: Vector3<f64>,
     last_test_ratios: (f64, f64),
+    /// Attitude (rad²/s) and velocity (m²/s³) noise added for sensor errors the filter does
+    /// not estimate itself (the primary filters' residual): [`Navigator::set_residual_noise`].
+    residual_psd: (f64, f64),
     counters: NavigatorCounters,
     predictor: Strapdown,
     predictor_time_s: f64,
@@ -548,12 +551,22 @@ impl Navigator {
             last_rate: Vector3::zeros(),
             last_force: Vector3::zeros(),
             last_test_ratios: (0.0, 0.0),
+            residual_psd: (0.0, 0.0),
             counters: NavigatorCounters::default(),
             predictor: Strapdown::new(nav),
             predictor_time_s: 0.0,
             predictor_dirty: true,
             config,
         })
+    }
+
+    /// Sets the attitude (rad²/s) and velocity (m²/s³) noise densities of sensor errors the
+    /// filter does not estimate itself: with the cascade, what the primary filters still do
+    /// not know of each channel's offset and sensitivity. Negative or non-finite values are
+    /// taken as zero.
+    pub fn set_residual_noise(&mut self, attitude_rad2_per_s: f64, velocity_m2_per_s3: f64) {
+        let clean = |v: f64| if v.is_finite() && v > 0.0 { v } else { 0.0 };
+        self.residual_psd = (clean(attitude_rad2_per_s), clean(velocity_m2_per_s3));
     }
 
     /// Starts from a state saved by an earlier run: its heading and sensor errors are used
@@ -861,10 +874,12 @@ impl Navigator {
         }
         self.filter_time_s = Some(sample.time_s);
         let nav = *self.strapdown.state();
-        let extra = saturation_variance(sample.saturated_mask, &rate, &force, dt);
+        let mut extra = saturation_variance(sample.saturated_mask, &rate, &force, dt);
         if extra != (0.0, 0.0) {
             self.saturated_until_s = sample.time_s + 1.0;
         }
+        extra.0 += self.residual_psd.0 * dt;
+        extra.1 += self.residual_psd.1 * dt;
         // With the reduced set the synthesised axes follow the estimated attitude: an attitude
         // error makes a velocity error only through the measured axis.
         let measured_accel_axes = if self.config.reduced_set {

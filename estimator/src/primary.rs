@@ -306,6 +306,11 @@ impl PrimaryFilter {
         self.x[OFFSET_RATE]
     }
 
+    /// Standard deviation of `ḃ` (0 without a random ramp).
+    pub fn offset_rate_sigma(&self) -> f64 {
+        self.p[(OFFSET_RATE, OFFSET_RATE)].max(0.0).sqrt()
+    }
+
     /// The estimated sensitivity drift `dk` (0 when not estimated).
     pub fn sensitivity_drift(&self) -> f64 {
         self.x[SENSITIVITY]

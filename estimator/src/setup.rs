@@ -4,8 +4,10 @@
 use ins_config::{Channel, ChannelRole, Config, InertialChannel, ProcessModel, SensorSet};
 use nalgebra::{Rotation3, Vector3};
 
+use crate::cascade::{CascadeChannel, Quantity};
 use crate::eskf::ErrorProcess;
 use crate::navigator::{ImuData, NavigatorConfig};
+use crate::primary::ChannelParams;
 
 /// The navigator's configuration for an installation: noise and error processes from the
 /// channels (converted from volts with the nominal sensitivities; the largest over the axes),
@@ -151,4 +153,85 @@ pub fn nominal_rates(channels: &[Channel], volts: &[f64]) -> Option<ImuData> {
         rate_body_radps: rate,
         specific_force_body_mps2: force,
     })
+}
+
+/// The cascade's channels for an installation: every gyro and accelerometer channel with its
+/// nominal calibration, initial sigmas and drift models from the configuration (volts).
+pub fn cascade_channels(config: &Config) -> Vec<CascadeChannel> {
+    let mut out = Vec::new();
+    for channel in config.channels() {
+        let (c, quantity) = match &channel.role {
+            ChannelRole::Gyro(c) => (c, Quantity::Rate),
+            ChannelRole::Accelerometer(c) => (c, Quantity::Force),
+            _ => continue,
+        };
+        out.push(CascadeChannel {
+            index: channel.index,
+            quantity,
+            axis_body: Vector3::from(c.axis_unit_body()),
+            params: ChannelParams {
+                k_nom: c.sensitivity_v_per_si,
+                offset0: c.offset_v,
+                offset_sigma0: c.offset_initial_sigma_v,
+                dk0: 0.0,
+                dk_sigma0: c.sensitivity_initial_sigma_v_per_si,
+                offset_model: c.offset_model_v,
+                dk_model: c.sensitivity_model_v_per_si,
+            },
+            white_noise_per_sqrt_hz: c.white_noise_v_per_sqrt_hz,
+        });
+    }
+    out
+}
+
+/// One sensor type's figures in physical units, for data that comes already calibrated
+/// (KF-GINS files): `k_nom = 1`, nominal offset 0.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PhysicalFigures {
+    /// White noise density, SI/√Hz (rad/s/√Hz, m/s²/√Hz).
+    pub white_noise_per_sqrt_hz: f64,
+    /// Initial sigma of the offset, SI.
+    pub offset_sigma: f64,
+    /// Process model of the offset, SI.
+    pub offset_model: ProcessModel,
+    /// Initial sigma of the sensitivity drift, relative.
+    pub sensitivity_sigma: f64,
+    /// Process model of the sensitivity drift, relative.
+    pub sensitivity_model: ProcessModel,
+}
+
+/// Six channels in physical units: 0..3 gyro x, y, z, 3..6 accelerometer x, y, z (FRD),
+/// matching [`crate::estimator::physical_values`].
+pub fn physical_channels(gyro: &PhysicalFigures, accel: &PhysicalFigures) -> Vec<CascadeChannel> {
+    let axes = [Vector3::x(), Vector3::y(), Vector3::z()];
+    let mut out = Vec::with_capacity(6);
+    for (base, quantity, f) in [(0, Quantity::Rate, gyro), (3, Quantity::Force, accel)] {
+        for (k, axis) in axes.iter().enumerate() {
+            out.push(CascadeChannel {
+                index: base + k,
+                quantity,
+                axis_body: *axis,
+                params: ChannelParams {
+                    k_nom: 1.0,
+                    offset0: 0.0,
+                    offset_sigma0: f.offset_sigma,
+                    dk0: 0.0,
+                    dk_sigma0: f.sensitivity_sigma,
+                    offset_model: f.offset_model,
+                    dk_model: f.sensitivity_model,
+                },
+                white_noise_per_sqrt_hz: f.white_noise_per_sqrt_hz,
+            });
+        }
+    }
+    out
+}
+
+/// The estimator (primary and secondary filters) for an installation in `mode`; `None` if
+/// the navigator refuses the configuration.
+pub fn estimator(
+    config: &Config,
+    mode: ins_config::FilterMode,
+) -> Option<crate::estimator::Estimator> {
+    crate::estimator::Estimator::new(navigator_config(config), &cascade_channels(config), mode)
 }

@@ -140,11 +140,7 @@ impl NavSolution {
             self.sensitivity_observable_mask,
             n,
         )?;
-        code(
-            "estimator_mode",
-            self.estimator_mode,
-            ESTIMATOR_MODE_JOINT,
-        )?;
+        code("estimator_mode", self.estimator_mode, ESTIMATOR_MODE_JOINT)?;
 
         angle("lat_rad", self.lat_rad, -FRAC_PI_2, FRAC_PI_2)?;
         angle("lon_rad", self.lon_rad, -PI, PI)?;

@@ -2,16 +2,19 @@
 //! (200 Hz six-axis MEMS, 1 Hz GNSS) through the whole navigator, against the strapdown alone
 //! over the same samples (the baseline, measured in the same run), and with the covariance
 //! propagated at every sample instead of every 20 ms (what the accumulated transition saves),
-//! and as the daemon runs it (0.5 s delay horizon, output predictor at every sample).
+//! and as the daemon runs it (0.5 s delay horizon, output predictor at every sample); and with
+//! the primary filters in front (the cascade, `offset+sensitivity`).
 //!
 //! `cargo bench -p ins-eval --bench replay`; figures in BENCHMARKS.md.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use ins_config::Config;
-use ins_estimator::navigator::{ImuData, Navigator, NavigatorConfig};
-use ins_estimator::setup::navigator_config;
+use ins_config::{Config, FilterMode};
+use ins_estimator::cascade::CascadeChannel;
+use ins_estimator::estimator::Estimator;
+use ins_estimator::navigator::{ImuData, NavigatorConfig};
+use ins_estimator::setup::{cascade_channels, navigator_config};
 use ins_estimator::strapdown::Strapdown;
 use ins_eval::drive::{Drive, DriveSpec, simulate};
 use ins_eval::metrics::{self, truth_nav};
@@ -19,10 +22,15 @@ use ins_sim::scenario::Scenario;
 
 const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
 
-fn replay(config: &NavigatorConfig, drive: &Drive) -> usize {
-    let mut navigator = Navigator::new(config.clone()).unwrap();
+fn replay(
+    config: &NavigatorConfig,
+    channels: &[CascadeChannel],
+    mode: FilterMode,
+    drive: &Drive,
+) -> usize {
+    let mut estimator = Estimator::new(config.clone(), channels, mode).unwrap();
     let mut solutions = 0;
-    metrics::replay(&mut navigator, drive, |_, _| solutions += 1);
+    metrics::replay(&mut estimator, drive, |_, _, _| solutions += 1);
     solutions
 }
 
@@ -66,12 +74,19 @@ fn bench(c: &mut Criterion) {
     group.throughput(Throughput::Elements(drive.imu.len() as u64));
     group.sample_size(20);
     group.bench_function("strapdown_only", |b| b.iter(|| strapdown_only(&drive)));
-    group.bench_function("navigator", |b| b.iter(|| replay(&nav, &drive)));
+    let channels = cascade_channels(&config);
+    let joint = FilterMode::Joint;
+    group.bench_function("navigator", |b| {
+        b.iter(|| replay(&nav, &channels, joint, &drive));
+    });
+    group.bench_function("cascade_offset_sensitivity", |b| {
+        b.iter(|| replay(&nav, &channels, FilterMode::OffsetAndSensitivity, &drive));
+    });
     group.bench_function("navigator_with_horizon_and_predictor", |b| {
-        b.iter(|| replay(&daemon, &drive));
+        b.iter(|| replay(&daemon, &channels, joint, &drive));
     });
     group.bench_function("navigator_covariance_every_sample", |b| {
-        b.iter(|| replay(&every_sample, &drive));
+        b.iter(|| replay(&every_sample, &channels, joint, &drive));
     });
     group.finish();
 }

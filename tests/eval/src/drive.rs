@@ -12,6 +12,7 @@ use ins_estimator::eskf::SensorErrors;
 use ins_estimator::navigator::{GnssPosition, GnssSample, GnssVelocity, ImuSample, SavedState};
 use ins_estimator::setup::nominal_rates;
 use ins_estimator::strapdown::NavState;
+use ins_messages::MAX_CHANNELS;
 use ins_sim::gnss::{GnssParams, GnssReceiver};
 use ins_sim::scenario::Scenario;
 use ins_sim::sensors::{ChannelTruth, SensorArray};
@@ -43,6 +44,12 @@ pub struct Drive {
     /// sensitivities), at each IMU sample, in the navigator's terms: body-frame biases and
     /// relative scale-factor errors.
     pub sensor_truth: Vec<SensorErrors>,
+    /// Each channel's output at each IMU sample (same index), V; what the primary filters
+    /// see. `imu` is these through the nominal calibration.
+    pub volts: Vec<[f64; MAX_CHANNELS]>,
+    /// Each channel's true offset `b` (V) and sensitivity drift `dk` (V per SI unit) at each
+    /// IMU sample.
+    pub channel_truth: Vec<[(f64, f64); MAX_CHANNELS]>,
     /// GNSS fixes with a position (outages leave gaps), in time order.
     pub gnss: Vec<GnssSample>,
     /// GNSS outages: gaps between fixes longer than [`OUTAGE_GAP_S`], `(last fix before,
@@ -67,6 +74,8 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
         imu: Vec::with_capacity(steps + 1),
         truth: Vec::with_capacity(steps + 1),
         sensor_truth: Vec::with_capacity(steps + 1),
+        volts: Vec::with_capacity(steps + 1),
+        channel_truth: Vec::with_capacity(steps + 1),
         gnss: Vec::new(),
         outages: Vec::new(),
     };
@@ -134,6 +143,21 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
         drive
             .sensor_truth
             .push(sensor_errors(config, sensors.channel_truth()));
+        let mut channel_volts = [f64::NAN; MAX_CHANNELS];
+        let mut channel_truth = [(0.0, 0.0); MAX_CHANNELS];
+        for (i, v) in volts.iter().enumerate().take(MAX_CHANNELS) {
+            channel_volts[i] = *v;
+        }
+        for (i, t) in sensors
+            .channel_truth()
+            .iter()
+            .enumerate()
+            .take(MAX_CHANNELS)
+        {
+            channel_truth[i] = (t.offset_v, t.sensitivity_drift_v_per_si);
+        }
+        drive.volts.push(channel_volts);
+        drive.channel_truth.push(channel_truth);
     }
     drive.outages = outages(&drive.gnss, spec.duration_s);
     Ok(drive)

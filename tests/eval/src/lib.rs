@@ -6,4 +6,5 @@
 pub mod drive;
 pub mod kfgins;
 pub mod metrics;
+pub mod modes;
 pub mod recording;

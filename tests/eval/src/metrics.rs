@@ -3,7 +3,8 @@
 
 use ins_estimator::earth;
 use ins_estimator::eskf::SensorErrors;
-use ins_estimator::navigator::{Navigator, Solution, status, wrap_pi};
+use ins_estimator::estimator::Estimator;
+use ins_estimator::navigator::{Solution, status, wrap_pi};
 use ins_estimator::strapdown::NavState;
 use ins_sim::truth::TruthState;
 use nalgebra::{Matrix3, Quaternion, UnitQuaternion, Vector3};
@@ -207,12 +208,12 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
     }
 }
 
-/// Runs `navigator` over `drive` (fixes pushed when their time of validity has come, as a
+/// Runs `estimator` over `drive` (fixes pushed when their time of validity has come, as a
 /// receiver with no latency would deliver them) and returns the error at every sample with a
 /// solution.
-pub fn run(navigator: &mut Navigator, drive: &Drive) -> Vec<EpochError> {
+pub fn run(estimator: &mut Estimator, drive: &Drive) -> Vec<EpochError> {
     let mut errors = Vec::with_capacity(drive.imu.len());
-    replay(navigator, drive, |k, solution| {
+    replay(estimator, drive, |k, solution, _| {
         errors.push(epoch_error(
             &solution,
             &truth_nav(&drive.truth[k]),
@@ -222,21 +223,26 @@ pub fn run(navigator: &mut Navigator, drive: &Drive) -> Vec<EpochError> {
     errors
 }
 
-/// Feeds `drive` to `navigator`, each fix before the first sample at or after its time of
-/// validity, and hands `each` the index of every sample with a (current) solution.
-pub fn replay(navigator: &mut Navigator, drive: &Drive, mut each: impl FnMut(usize, Solution)) {
+/// Feeds `drive` (the channels' volts) to `estimator`, each fix before the first sample at or
+/// after its time of validity, and hands `each` the index of every sample with a (current)
+/// solution, the solution and the estimator (for its primary filters).
+pub fn replay(
+    estimator: &mut Estimator,
+    drive: &Drive,
+    mut each: impl FnMut(usize, Solution, &Estimator),
+) {
     let mut next_fix = 0;
-    for (k, sample) in drive.imu.iter().enumerate() {
+    for (k, (sample, volts)) in drive.imu.iter().zip(&drive.volts).enumerate() {
         while let Some(fix) = drive.gnss.get(next_fix) {
             if fix.time_s > sample.time_s {
                 break;
             }
-            navigator.push_gnss(*fix);
+            estimator.push_gnss(*fix);
             next_fix += 1;
         }
-        navigator.push_imu(sample);
-        if let Some(solution) = navigator.current_solution() {
-            each(k, solution);
+        estimator.push_sample(sample.time_s, volts, None, sample.saturated_mask);
+        if let Some(solution) = estimator.current_solution() {
+            each(k, solution, estimator);
         }
     }
 }

@@ -4,14 +4,25 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-use ins_config::Config;
-use ins_estimator::navigator::Navigator;
-use ins_estimator::setup::navigator_config;
+use ins_config::{Config, FilterMode};
+use ins_estimator::estimator::Estimator;
+use ins_estimator::setup::{cascade_channels, navigator_config};
 use ins_eval::drive::{DriveSpec, simulate};
 use ins_eval::metrics::{run, summarise};
 use ins_sim::scenario::Scenario;
 
 const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
+
+/// The secondary filter alone, estimating the sensor errors itself (the joint mode): these
+/// tests are about it, not about the primary filters.
+fn joint(config: &Config) -> Estimator {
+    Estimator::new(
+        navigator_config(config),
+        &cascade_channels(config),
+        FilterMode::Joint,
+    )
+    .unwrap()
+}
 
 #[test]
 fn urban_with_a_30_s_outage() {
@@ -25,8 +36,8 @@ fn urban_with_a_30_s_outage() {
         };
         let drive = simulate(&spec).unwrap();
         assert_eq!(drive.outages.len(), 1, "{:?}", drive.outages);
-        let mut navigator = Navigator::new(navigator_config(&config)).unwrap();
-        let errors = run(&mut navigator, &drive);
+        let mut estimator = joint(&config);
+        let errors = run(&mut estimator, &drive);
         let s = summarise(&errors, &drive.outages);
         let context = format!("seed {seed}: {s:?}");
         // Levelled at the start's standstill, heading once past 3 m/s.
@@ -38,7 +49,7 @@ fn urban_with_a_30_s_outage() {
             s.nees_mean[0] < 10.0 && s.nees_within_95[0] > 0.8,
             "{context}"
         );
-        let c = navigator.counters();
+        let c = estimator.navigator().counters();
         assert!(
             c.gnss_position_accepted > 250 && c.constraint_updates > 2000,
             "{c:?}"
@@ -69,14 +80,16 @@ fn started_while_driving() {
     drive.imu.drain(..keep);
     drive.truth.drain(..keep);
     drive.sensor_truth.drain(..keep);
+    drive.volts.drain(..keep);
+    drive.channel_truth.drain(..keep);
     drive.gnss.retain(|f| f.time_s >= start_s);
     let speed = drive.truth[0].vel_ned_mps;
     assert!(
         speed[0].hypot(speed[1]) > 5.0,
         "the vehicle moves at the start"
     );
-    let mut navigator = Navigator::new(navigator_config(&config)).unwrap();
-    let errors = run(&mut navigator, &drive);
+    let mut estimator = joint(&config);
+    let errors = run(&mut estimator, &drive);
     let s = summarise(&errors, &[]);
     let context = format!("{s:?}");
     assert!(s.aligned_at_s.unwrap() < start_s + 5.0, "{context}");

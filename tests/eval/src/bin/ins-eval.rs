@@ -7,9 +7,7 @@ use std::process::ExitCode;
 
 use anyhow::Context as _;
 use clap::{Parser, Subcommand};
-use ins_config::Config;
-use ins_estimator::navigator::Navigator;
-use ins_estimator::setup::navigator_config;
+use ins_config::{Config, FilterMode};
 use ins_eval::drive::{DriveSpec, simulate};
 use ins_eval::kfgins::{self, KfginsConfig};
 use ins_eval::metrics::{self, Summary};
@@ -73,6 +71,34 @@ enum Command {
         #[arg(long)]
         out: Option<PathBuf>,
     },
+    /// The reference paper's primary-filter experiments (§4: fig. 4.1-4.2, 4.5, 4.6) on the
+    /// simulated ADXL05 + Gyrostar set: one SVG figure each and a table of figures.
+    #[command(
+        long_about = "The reference paper's primary-filter experiments (section 4, \
+fig. 4.1-4.2, 4.5 and 4.6) on the simulated ADXL05 + Gyrostar sensor set \
+(deploy/config/paper-adxl05-gyrostar-16hz.toml), each drawn as an SVG in --out-dir:\n\n\
+paper-fig-4-1-4-2.svg: the sensors at rest through their nominal calibration, the offsets \
+drifting;\n\
+paper-fig-4-5-constant-rate.svg: a gyro at a constant 50 deg/s with Gauss-Markov offset and \
+gain, raw against corrected by the primary filter (b and dk not separable);\n\
+paper-fig-4-5-alternating-rate.svg: the same gyro alternating +-50 deg/s (dk observable);\n\
+paper-fig-4-6.svg: the accelerometer at 1 g with its random-ramp offset model.\n\n\
+Prints per experiment: RMS error of the raw and the corrected signal, the raw error's drift \
+(max - min), the final offset and sensitivity errors, the fraction of windows with the truth \
+inside +-2 sigma for b, dk and the offset rate, the final b-dk correlation, sigma_dk over its \
+prior and whether the filter calls dk observable. docs/paper-experiments.md explains them."
+    )]
+    Paper {
+        /// Directory the SVG figures are written to (created if missing).
+        #[arg(long)]
+        out_dir: PathBuf,
+        /// Seed of the simulated sensors.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Length of each experiment, s (the paper's figures span about 4000 s).
+        #[arg(long, default_value_t = 4000.0)]
+        duration: f64,
+    },
     /// Simulated drives against their truth: one line of figures per seed.
     Sim {
         /// Scenario: a built-in name (urban, scale-train, static, turntable) or a TOML file.
@@ -91,9 +117,15 @@ enum Command {
         /// Number of seeds (drives).
         #[arg(long, default_value_t = 1)]
         seeds: u64,
-        /// Write the error at every epoch of the first seed's drive to this CSV file.
+        /// Write the error at every epoch of the first seed's drive to this CSV file (of the
+        /// first mode).
         #[arg(long)]
         errors_csv: Option<PathBuf>,
+        /// Modes to run on the same drives, comma-separated: fixed, offset,
+        /// offset+sensitivity (the paper), joint (the navigation filter estimates the sensor
+        /// errors itself). Default: all four, side by side.
+        #[arg(long, value_delimiter = ',', value_parser = parse_mode)]
+        mode: Vec<FilterMode>,
     },
 }
 
@@ -118,6 +150,11 @@ fn main() -> ExitCode {
             truth.as_deref(),
             out.as_deref(),
         ),
+        Command::Paper {
+            out_dir,
+            seed,
+            duration,
+        } => run_paper(&out_dir, seed, duration),
         Command::Sim {
             scenario,
             config,
@@ -125,12 +162,13 @@ fn main() -> ExitCode {
             seed,
             seeds,
             errors_csv,
+            mode,
         } => run_sim(
             &scenario,
             config.as_deref(),
             duration,
-            seed,
-            seeds,
+            (seed, seeds),
+            &mode,
             errors_csv.as_deref(),
         ),
     };
@@ -294,12 +332,17 @@ fn run_recording(
     Ok(())
 }
 
+fn parse_mode(text: &str) -> Result<FilterMode, String> {
+    FilterMode::from_name(text)
+        .ok_or_else(|| format!("unknown mode {text:?}: fixed, offset, offset+sensitivity or joint"))
+}
+
 fn run_sim(
     scenario: &str,
     config: Option<&std::path::Path>,
     duration: Option<f64>,
-    seed: u64,
-    seeds: u64,
+    (seed, seeds): (u64, u64),
+    modes: &[FilterMode],
     errors_csv: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
     let scenario = match Scenario::builtin(scenario) {
@@ -308,13 +351,27 @@ fn run_sim(
             .map_err(|e| anyhow::anyhow!("scenario {scenario}: {e}"))?,
     };
     let config = load_config(config)?;
+    let modes = if modes.is_empty() {
+        FilterMode::ALL.to_vec()
+    } else {
+        modes.to_vec()
+    };
     let duration_s = duration.unwrap_or(scenario.duration_s);
     println!(
-        "scenario {} ({} s), {} seeds from {}",
-        scenario.name, duration_s, seeds, seed
+        "scenario {} ({} s), {} seeds from {}, modes {}",
+        scenario.name,
+        duration_s,
+        seeds,
+        seed,
+        modes
+            .iter()
+            .map(|m| m.name())
+            .collect::<Vec<_>>()
+            .join(", ")
     );
-    println!("{}", Summary::table_header());
-    let bar = indicatif::ProgressBar::new(seeds);
+    println!("{:<19} {}", "mode", Summary::table_header());
+    let bar = indicatif::ProgressBar::new(seeds * modes.len() as u64);
+    let mut runs: Vec<Vec<ins_eval::modes::ModeRun>> = vec![Vec::new(); modes.len()];
     for s in seed..seed.saturating_add(seeds) {
         let spec = DriveSpec {
             scenario: scenario.clone(),
@@ -323,24 +380,38 @@ fn run_sim(
             seed: s,
         };
         let drive = simulate(&spec)?;
-        let mut navigator = Navigator::new(navigator_config(&config))
-            .context("the GNSS gate probability must be in (0, 1)")?;
-        if scenario.indoor {
-            // No GNSS indoors: the lab knows where its track is and which way it points.
-            navigator = navigator.with_saved_state(ins_eval::drive::surveyed_start(&scenario));
+        // No GNSS indoors: the lab knows where its track is and which way it points.
+        let indoor = scenario.indoor.then_some(&scenario);
+        for (i, &mode) in modes.iter().enumerate() {
+            let run = ins_eval::modes::run_mode(&config, mode, &drive, indoor)?;
+            if let (Some(path), true, 0) = (errors_csv, s == seed, i) {
+                let mut out = BufWriter::new(
+                    File::create(path).with_context(|| format!("creating {}", path.display()))?,
+                );
+                metrics::write_errors_csv(&mut out, &run.errors)?;
+                out.flush()?;
+            }
+            bar.suspend(|| println!("{:<19} {}", mode.name(), run.summary.table_row(s)));
+            bar.inc(1);
+            if let Some(slot) = runs.get_mut(i) {
+                slot.push(run);
+            }
         }
-        let errors = metrics::run(&mut navigator, &drive);
-        if let (Some(path), true) = (errors_csv, s == seed) {
-            let mut out = BufWriter::new(
-                File::create(path).with_context(|| format!("creating {}", path.display()))?,
-            );
-            metrics::write_errors_csv(&mut out, &errors)?;
-            out.flush()?;
-        }
-        let summary = metrics::summarise(&errors, &drive.outages);
-        bar.suspend(|| println!("{}", summary.table_row(s)));
-        bar.inc(1);
     }
     bar.finish_and_clear();
+    println!();
+    print!("{}", ins_eval::modes::side_by_side(&modes, &runs));
+    Ok(())
+}
+
+fn run_paper(out_dir: &std::path::Path, seed: u64, duration_s: f64) -> anyhow::Result<()> {
+    let options = ins_eval::paper::PaperOptions {
+        seed,
+        duration_s,
+        ..ins_eval::paper::PaperOptions::default()
+    };
+    let outcomes = ins_eval::paper::run_all(&options, Some(out_dir))?;
+    print!("{}", ins_eval::paper::table(&outcomes));
+    println!("figures written to {}", out_dir.display());
     Ok(())
 }
