@@ -1,0 +1,270 @@
+//! `ins`: the launcher. `ins demo` shows the whole daemon on a simulated drive with nothing
+//! configured; `ins run --config FILE` keeps the three processes running on an installation's
+//! real ports; `ins check-config FILE` says what is wrong with a configuration.
+
+use std::path::PathBuf;
+use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use clap::{Parser, Subcommand};
+use ins_config::{Config, FilterMode};
+use ins_deploy::binaries::{self, ACQUISITION, ESTIMATOR, PUBLISHER};
+use ins_deploy::child::Program;
+use ins_deploy::demo::{self, DemoOptions, ViewMode};
+use ins_deploy::{check, supervisor};
+
+/// The inertial navigation daemon's launcher.
+///
+/// The daemon is three processes (ins-acquisition, ins-estimator, ins-publisher) that meet on
+/// iceoryx2 shared memory; `ins` starts them, for a demonstration with the simulator or on an
+/// installation's ports, and checks configurations. The programs are looked for next to `ins`
+/// (the same target directory), then on PATH.
+#[derive(Debug, Parser)]
+#[command(version, about, long_about)]
+struct Args {
+    #[command(subcommand)]
+    command: Command,
+}
+
+#[derive(Debug, Subcommand)]
+enum Command {
+    /// Runs a simulated drive through the whole daemon and shows what a consumer receives.
+    ///
+    /// Starts ins-sim on a pseudo-terminal pair (the DSP board and the GNSS receiver), then
+    /// ins-acquisition, ins-estimator and ins-publisher on an iceoryx2 prefix of their own with a
+    /// temporary configuration (the paper's sensor set unless --config is given, with the
+    /// pseudo-terminals as ports). On a terminal it shows a live view (position, speed, heading,
+    /// attitude, GNSS state and outage time, each channel's offset and sensitivity estimate with
+    /// its sigma and whether it is observable yet, drops and health), redrawn four times a
+    /// second; otherwise it prints one plain line a second. At the end of the scenario or on
+    /// Ctrl-C it stops everything (SIGTERM, then SIGKILL after 5 s), checks that nothing of its
+    /// prefix is left in shared memory, and prints the accuracy against the simulator's truth.
+    /// Exit code 0 when all went well, 1 when a process failed or something was left behind.
+    Demo {
+        /// ins-sim's built-in scenario: static, turntable, scale-train, urban.
+        #[arg(long, default_value = "urban")]
+        scenario: String,
+        /// Simulated seconds.
+        #[arg(long, default_value_t = 300.0)]
+        duration: f64,
+        /// Pace: a factor of real time, or `max`.
+        #[arg(long, default_value = "5")]
+        speed: String,
+        /// What the primary filters estimate, written into the configuration's `[filter] mode`:
+        /// fixed, offset, offset+sensitivity (the paper), joint (default: the configuration's).
+        #[arg(long, value_parser = parse_mode)]
+        mode: Option<FilterMode>,
+        /// Seed of the simulation (the same seed gives the same drive).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The example configuration to start from, e.g. deploy/config/mems-imu6-200hz.toml
+        /// (default: the paper's sensor set, built in). Its ports, GNSS source, iceoryx2 and
+        /// storage settings are replaced.
+        #[arg(long, value_name = "FILE")]
+        config: Option<PathBuf>,
+        /// Plain lines even on a terminal.
+        #[arg(long, conflicts_with = "live")]
+        plain: bool,
+        /// The live view even when standard output is not a terminal.
+        #[arg(long)]
+        live: bool,
+        /// Keep the scratch directory (configurations, truth, the processes' logs); it is kept
+        /// anyway when something failed.
+        #[arg(long)]
+        keep: bool,
+    },
+    /// Runs the three processes on the installation's ports and keeps them running.
+    ///
+    /// Each process that ends is started again after 100 ms, doubling at each failure in a row
+    /// up to 10 s, and back to 100 ms after a minute of good running. SIGINT or SIGTERM stops
+    /// them all (acquisition first), each with SIGTERM and then SIGKILL after the stop timeout.
+    /// The processes log to this program's standard error; `ins` logs through tracing
+    /// (RUST_LOG, default info). Under systemd, prefer the units in deploy/systemd, which
+    /// restart each process and watch it with the watchdog.
+    Run {
+        /// The installation's configuration (checked first; see `ins check-config`).
+        #[arg(long, value_name = "FILE")]
+        config: PathBuf,
+        /// iceoryx2 global.prefix for all three, over the configuration's.
+        #[arg(long, value_name = "P")]
+        iceoryx2_prefix: Option<String>,
+        /// Seconds each process has to stop after SIGTERM before it is killed.
+        #[arg(long, default_value_t = 5.0)]
+        stop_timeout_s: f64,
+        /// An extra argument for ins-acquisition (repeat for more), e.g. `--acquisition-arg=--record=drive.insrec`.
+        #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
+        acquisition_arg: Vec<String>,
+        /// An extra argument for ins-estimator (repeat for more), e.g. `--estimator-arg=--mlockall`.
+        #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
+        estimator_arg: Vec<String>,
+        /// An extra argument for ins-publisher (repeat for more), e.g. `--publisher-arg=--nmea-port=/dev/ttyS2`.
+        #[arg(long, value_name = "ARG", allow_hyphen_values = true)]
+        publisher_arg: Vec<String>,
+    },
+    /// Checks an installation's configuration and says what is wrong, in words.
+    ///
+    /// Every error is printed with its key path and line; warnings (accepted but doubtful) are
+    /// printed too. Exit code 0 when valid, 1 when not, 2 when the file cannot be read.
+    CheckConfig {
+        /// The configuration file (TOML; docs/configuration.md).
+        file: PathBuf,
+    },
+}
+
+/// A `[filter] mode` as the configuration writes it.
+fn parse_mode(text: &str) -> Result<FilterMode, String> {
+    FilterMode::from_name(text).ok_or_else(|| {
+        let names: Vec<&str> = FilterMode::ALL.iter().map(|m| m.name()).collect();
+        format!("not a filter mode; the modes are {}", names.join(", "))
+    })
+}
+
+fn init_logging(default: &str) {
+    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
+        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
+    tracing_subscriber::fmt()
+        .with_env_filter(filter)
+        .with_writer(std::io::stderr)
+        .init();
+}
+
+fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
+    let stop = Arc::new(AtomicBool::new(false));
+    let flag = Arc::clone(&stop);
+    ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
+        .map_err(|e| anyhow::anyhow!("cannot install the SIGINT/SIGTERM handler: {e}"))?;
+    Ok(stop)
+}
+
+fn main() -> ExitCode {
+    let args = Args::parse();
+    let code = match args.command {
+        Command::CheckConfig { file } => {
+            init_logging("warn");
+            let (report, code) = check::check(&file);
+            print!("{report}");
+            code
+        }
+        Command::Demo {
+            scenario,
+            duration,
+            speed,
+            mode,
+            seed,
+            config,
+            plain,
+            live,
+            keep,
+        } => {
+            init_logging("warn");
+            let options = DemoOptions {
+                scenario,
+                duration_s: duration,
+                speed,
+                mode,
+                seed,
+                config,
+                keep,
+                view: if plain {
+                    ViewMode::Plain
+                } else if live {
+                    ViewMode::Live
+                } else {
+                    ViewMode::Auto
+                },
+            };
+            match stop_flag().and_then(|stop| demo::run(&options, &stop)) {
+                Ok(outcome) => {
+                    println!("{}", demo::report(&outcome));
+                    outcome.exit_code()
+                }
+                Err(e) => {
+                    eprintln!("ins demo: {e:#}");
+                    1
+                }
+            }
+        }
+        Command::Run {
+            config,
+            iceoryx2_prefix,
+            stop_timeout_s,
+            acquisition_arg,
+            estimator_arg,
+            publisher_arg,
+        } => {
+            init_logging("info");
+            match run(
+                &config,
+                iceoryx2_prefix.as_deref(),
+                stop_timeout_s,
+                [acquisition_arg, estimator_arg, publisher_arg],
+            ) {
+                Ok(()) => 0,
+                Err(e) => {
+                    eprintln!("ins run: {e:#}");
+                    1
+                }
+            }
+        }
+    };
+    ExitCode::from(u8::try_from(code).unwrap_or(1))
+}
+
+fn run(
+    config_path: &std::path::Path,
+    prefix: Option<&str>,
+    stop_timeout_s: f64,
+    extra: [Vec<String>; 3],
+) -> anyhow::Result<()> {
+    let config = Config::load(config_path).map_err(|e| anyhow::anyhow!("{e}"))?;
+    for w in config.warnings() {
+        tracing::warn!("configuration: {w}");
+    }
+    if let Some(p) = prefix {
+        if !ins_ipc::is_valid_prefix(p) {
+            anyhow::bail!(
+                "--iceoryx2-prefix {p:?}: allowed are 1 to {} of A-Z a-z 0-9 _ - .",
+                ins_ipc::MAX_PREFIX_BYTES
+            );
+        }
+    }
+    if !(stop_timeout_s.is_finite() && stop_timeout_s > 0.0 && stop_timeout_s <= 600.0) {
+        anyhow::bail!("--stop-timeout-s takes a number of seconds above 0 and up to 600");
+    }
+    let names = [ACQUISITION, ESTIMATOR, PUBLISHER];
+    let exes = binaries::find_all(&names)?;
+    let programs: Vec<Program> = names
+        .iter()
+        .zip(exes)
+        .zip(extra)
+        .map(|((name, exe), extra)| {
+            let mut args: Vec<String> = vec!["--config".into(), config_path.display().to_string()];
+            if let Some(p) = prefix {
+                let flag = if *name == PUBLISHER {
+                    "--prefix"
+                } else {
+                    "--iceoryx2-prefix"
+                };
+                args.push(flag.into());
+                args.push(p.into());
+            }
+            args.extend(extra);
+            Program::new(*name, exe, args)
+        })
+        .collect();
+    let stop = stop_flag()?;
+    tracing::info!(
+        "supervising {} with {}",
+        names.join(", "),
+        config_path.display()
+    );
+    let summary = supervisor::supervise(programs, &stop, Duration::from_secs_f64(stop_timeout_s));
+    for (name, restarts) in summary.restarts {
+        if restarts > 0 {
+            tracing::info!("{name} was started again {restarts} time(s)");
+        }
+    }
+    Ok(())
+}

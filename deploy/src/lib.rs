@@ -1,0 +1,18 @@
+//! The launcher `ins` and what an installation needs (`deploy/`): the demonstration
+//! ([`demo`]), supervision of the three processes ([`supervisor`]), the configuration check
+//! ([`check`]), and the pieces they share: finding the programs ([`binaries`]), child
+//! processes stopped cleanly ([`child`]), restart delays ([`backoff`]), what a prefix leaves
+//! in shared memory ([`shm`]) and the terminal view ([`view`]).
+//!
+//! The systemd units, the iceoryx2 configuration, the udev rule and the install script live
+//! beside this crate in `deploy/`; `docs/deploy.md` says how to install them.
+
+pub mod backoff;
+pub mod binaries;
+pub mod check;
+pub mod child;
+pub mod demo;
+pub mod demo_config;
+pub mod shm;
+pub mod supervisor;
+pub mod view;
