@@ -7,4 +7,6 @@ pub mod drive;
 pub mod kfgins;
 pub mod metrics;
 pub mod modes;
+pub mod paper;
+pub mod plot;
 pub mod recording;
