@@ -83,8 +83,9 @@ fn valid_report(path: &Path, config: &Config) -> String {
     }
     let _ = writeln!(
         out,
-        "  sensors: {} ({gyros} gyros, {accels} accelerometers, {other} other channels)",
-        config.sensor_set()
+        "  sensors: {} ({gyros} gyros, {accels} accelerometers, {other} other channel{})",
+        config.sensor_set(),
+        plural(other)
     );
     let gnss = config.gnss();
     let gnss_text = match gnss.source {
@@ -97,7 +98,7 @@ fn valid_report(path: &Path, config: &Config) -> String {
         GnssSource::None => "none".to_owned(),
     };
     let _ = writeln!(out, "  gnss: {gnss_text}");
-    let _ = writeln!(out, "  filter mode: {:?}", config.filter().mode);
+    let _ = writeln!(out, "  filter mode: {}", config.filter().mode.name());
     let ipc = config.iceoryx2();
     let ipc_text = match (&ipc.config_file, &ipc.prefix) {
         (Some(file), _) => format!("configuration file {}", file.display()),
