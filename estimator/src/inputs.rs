@@ -2,8 +2,8 @@
 //! and specific force in the body frame (FRD), a GNSS fix to a [`GnssSample`] on the board's
 //! timeline. Pure functions of the message and the configuration, no I/O.
 //!
-//! The volts-to-physical conversion lives in one place, [`NominalCalibration::convert`], so that
-//! the primary filters (offset and sensitivity drift per channel, paper §4) replace exactly it.
+//! The volts-to-physical conversion is the primary filters' ([`crate::cascade`]); here a raw
+//! sample is only checked ([`SampleCheck`]).
 
 use core::f64::consts::TAU;
 
@@ -16,7 +16,7 @@ use ins_messages::{
 use nalgebra::Vector3;
 use thiserror::Error;
 
-use crate::navigator::{GnssPosition, GnssSample, GnssVelocity, ImuSample};
+use crate::navigator::{GnssPosition, GnssSample, GnssVelocity};
 use crate::setup::nominal_rates;
 
 /// Largest board time accepted, µs: 2⁵³, up to which every microsecond is exact in the
@@ -67,10 +67,11 @@ pub fn board_time_s(board_time_us: u64) -> f64 {
     board_time_us as f64 * 1e-6
 }
 
-/// The fixed calibration: each channel's nominal offset and sensitivity from the
-/// configuration (`filter.mode = "fixed"`, no primary filter).
+/// What a raw sample must be before the estimator takes its volts: valid, with the board's
+/// ADC known, in time range, every configured inertial channel present and finite; and the
+/// saturated channels mapped to the navigator's axis bits.
 #[derive(Debug, Clone)]
-pub struct NominalCalibration {
+pub struct SampleCheck {
     channels: Vec<Channel>,
     /// Per channel index: the navigator's saturation bit of its axis (bits 0..3 gyro x, y, z;
     /// 3..6 accelerometer x, y, z), 0 for a channel that is not inertial.
@@ -79,7 +80,7 @@ pub struct NominalCalibration {
     offsets_v: [f64; MAX_CHANNELS],
 }
 
-impl NominalCalibration {
+impl SampleCheck {
     /// From the configuration's channels.
     pub fn new(channels: &[Channel]) -> Self {
         let mut saturation_bit = [0_u8; MAX_CHANNELS];
@@ -105,15 +106,14 @@ impl NominalCalibration {
         }
     }
 
-    /// Per channel index: the offset in use, V (the configured one).
+    /// Per channel index: the configured offset, V (0 for a channel without one).
     pub fn offsets_v(&self) -> &[f64; MAX_CHANNELS] {
         &self.offsets_v
     }
 
-    /// The sample's rates and specific force (FRD) with the nominal calibration, at its
-    /// board time, with the saturated channels mapped to the navigator's axis bits. Validates
-    /// the message first. No allocation.
-    pub fn convert(&self, raw: &RawImuSample) -> Result<ImuSample, RawReject> {
+    /// The sample's time of validity, s, and its saturated axes as the navigator's bits, or
+    /// why it cannot be used. No allocation.
+    pub fn check(&self, raw: &RawImuSample) -> Result<(f64, u8), RawReject> {
         raw.validate().map_err(RawReject::Invalid)?;
         if !raw.header.has(RAW_STATUS_BOARD_INFO_KNOWN) {
             return Err(RawReject::NoBoardInfo);
@@ -123,18 +123,14 @@ impl NominalCalibration {
         }
         let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
         let volts = raw.volts.get(..n).ok_or(RawReject::ChannelUnusable)?;
-        let data = nominal_rates(&self.channels, volts).ok_or(RawReject::ChannelUnusable)?;
+        nominal_rates(&self.channels, volts).ok_or(RawReject::ChannelUnusable)?;
         let saturated_mask = self
             .saturation_bit
             .iter()
             .enumerate()
             .filter(|(i, _)| raw.saturated_mask & (1 << i) != 0)
             .fold(0_u8, |mask, (_, bit)| mask | bit);
-        Ok(ImuSample {
-            time_s: board_time_s(raw.board_time_us),
-            data,
-            saturated_mask,
-        })
+        Ok((board_time_s(raw.board_time_us), saturated_mask))
     }
 }
 
@@ -219,9 +215,16 @@ mod tests {
 
     const PAPER: &str = include_str!("../../deploy/config/paper-adxl05-gyrostar-16hz.toml");
 
-    fn calibration() -> NominalCalibration {
+    fn calibration() -> SampleCheck {
         let config = ins_config::Config::from_toml_str(PAPER).unwrap();
-        NominalCalibration::new(config.channels())
+        SampleCheck::new(config.channels())
+    }
+
+    /// A checked sample's time and its nominal rates and force.
+    fn convert(c: &SampleCheck, r: &RawImuSample) -> Result<(f64, ImuData), RawReject> {
+        let (time_s, _) = c.check(r)?;
+        let n = usize::from(r.channel_count);
+        Ok((time_s, nominal_rates(&c.channels, &r.volts[..n]).unwrap()))
     }
 
     /// The paper's board: accelerometer x on channel 0 (0.2 V/g), gyros z, y, x on 1, 2, 3
@@ -261,14 +264,13 @@ mod tests {
     fn volts_become_rates_and_force_on_their_axes() {
         let deg = core::f64::consts::PI / 180.0;
         // +1 g forward, 10 °/s yaw, −5 °/s pitch, 0 roll.
-        let sample = calibration()
-            .convert(&raw([2.7, 2.5 + 0.221, 2.5 - 0.1105, 2.5]))
-            .unwrap();
-        assert_eq!(sample.time_s, 0.0625);
+        let (time_s, data) =
+            convert(&calibration(), &raw([2.7, 2.5 + 0.221, 2.5 - 0.1105, 2.5])).unwrap();
+        assert_eq!(time_s, 0.0625);
         let ImuData::Rates {
             rate_body_radps: w,
             specific_force_body_mps2: f,
-        } = sample.data
+        } = data
         else {
             panic!("rates expected");
         };
@@ -284,7 +286,7 @@ mod tests {
         let mut r = raw([2.5; 4]);
         // Channel 0: accelerometer x (bit 3); channel 1: gyro z (bit 2).
         r.saturated_mask = 0b0011;
-        assert_eq!(calibration().convert(&r).unwrap().saturated_mask, 0b1100);
+        assert_eq!(calibration().check(&r).unwrap().1, 0b1100);
     }
 
     #[test]
@@ -292,22 +294,22 @@ mod tests {
         let c = calibration();
         let mut nan = raw([2.5; 4]);
         nan.volts[2] = f64::NAN;
-        assert!(matches!(c.convert(&nan), Err(RawReject::Invalid(_))));
+        assert!(matches!(c.check(&nan), Err(RawReject::Invalid(_))));
         // An invalid code makes its volts NaN legitimately; the channel is still unusable.
         nan.invalid_code_mask = 1 << 2;
-        assert_eq!(c.convert(&nan), Err(RawReject::ChannelUnusable));
+        assert_eq!(c.check(&nan), Err(RawReject::ChannelUnusable));
         let mut unknown = raw([2.5; 4]);
         unknown.header.status = 0;
-        assert_eq!(c.convert(&unknown), Err(RawReject::NoBoardInfo));
+        assert_eq!(c.check(&unknown), Err(RawReject::NoBoardInfo));
         let mut late = raw([2.5; 4]);
         late.board_time_us = MAX_BOARD_TIME_US + 1;
         assert_eq!(
-            c.convert(&late),
+            c.check(&late),
             Err(RawReject::BoardTime(MAX_BOARD_TIME_US + 1))
         );
         let mut short = raw([2.5; 4]);
         short.channel_count = 2;
-        assert_eq!(c.convert(&short), Err(RawReject::ChannelUnusable));
+        assert_eq!(c.check(&short), Err(RawReject::ChannelUnusable));
     }
 
     #[test]
@@ -392,11 +394,12 @@ mod tests {
                 volts,
                 ..RawImuSample::default()
             };
-            if let Ok(s) = calibration().convert(&r) {
-                let ImuData::Rates { rate_body_radps, specific_force_body_mps2 } = s.data else {
+            let c = calibration();
+            if let Ok((time_s, data)) = convert(&c, &r) {
+                let ImuData::Rates { rate_body_radps, specific_force_body_mps2 } = data else {
                     panic!("rates expected");
                 };
-                prop_assert!(s.time_s.is_finite());
+                prop_assert!(time_s.is_finite());
                 prop_assert!(rate_body_radps.iter().chain(specific_force_body_mps2.iter()).all(|x| x.is_finite()));
             }
         }

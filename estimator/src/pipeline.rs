@@ -28,23 +28,24 @@ use std::collections::VecDeque;
 
 use ins_config::{Config, FilterMode};
 use ins_messages::{
-    EST_STATUS_GNSS_UPDATE_SEEN, EST_STATUS_LAST_GNSS_REJECTED, ESTIMATOR_MODE_FIXED,
-    EstimatorHealth, FILTER_STATE_ALIGNING, FILTER_STATE_NAVIGATING, FILTER_STATE_RECOVERING,
-    FILTER_STATE_WAITING, GNSS_VALID_UTC_DATE, GNSS_VALID_UTC_TIME, GnssFix, MAX_CHANNELS,
-    MESSAGE_KIND_ESTIMATOR_HEALTH, MESSAGE_KIND_NAV_SOLUTION, MessageHeader, NAV_STATUS_ALIGNED,
-    NAV_STATUS_DEAD_RECKONING, NAV_STATUS_DEGRADED, NAV_STATUS_GNSS_AIDED,
-    NAV_STATUS_HEADING_VALID, NAV_STATUS_POSITION_VALID, NAV_STATUS_STANDSTILL,
-    NAV_STATUS_UTC_VALID, NavSolution, RAW_STATUS_AFTER_RESET, RawImuSample,
+    EST_STATUS_GNSS_UPDATE_SEEN, EST_STATUS_LAST_GNSS_REJECTED, EstimatorHealth,
+    FILTER_STATE_ALIGNING, FILTER_STATE_NAVIGATING, FILTER_STATE_RECOVERING, FILTER_STATE_WAITING,
+    GNSS_VALID_UTC_DATE, GNSS_VALID_UTC_TIME, GnssFix, MAX_CHANNELS, MESSAGE_KIND_ESTIMATOR_HEALTH,
+    MESSAGE_KIND_NAV_SOLUTION, MessageHeader, NAV_STATUS_ALIGNED, NAV_STATUS_DEAD_RECKONING,
+    NAV_STATUS_DEGRADED, NAV_STATUS_GNSS_AIDED, NAV_STATUS_HEADING_VALID,
+    NAV_STATUS_POSITION_VALID, NAV_STATUS_STANDSTILL, NAV_STATUS_UTC_VALID, NavSolution,
+    RAW_STATUS_AFTER_RESET, RawImuSample,
 };
 use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::earth::{ECCENTRICITY_SQ, SEMI_MAJOR_AXIS_M};
-use crate::inputs::{FixReject, NominalCalibration, RawReject, gnss_sample};
+use crate::estimator::{Estimator, secondary_config};
+use crate::inputs::{FixReject, RawReject, SampleCheck, gnss_sample};
 use crate::navigator::{
     GnssSample, Navigator, NavigatorConfig, NavigatorCounters, Solution, status,
 };
-use crate::setup::navigator_config;
+use crate::setup::{cascade_channels, navigator_config};
 
 /// Board time going back by more than this starts a new timeline, µs (smaller steps back are
 /// the navigator's to count and drop).
@@ -61,6 +62,16 @@ pub enum PipelineError {
     /// The navigator refused the configuration (gate probability outside (0, 1)).
     #[error("the navigator refused the configuration (filter.gnss_gate_probability)")]
     NavigatorConfig,
+}
+
+/// `ESTIMATOR_MODE_*` of a filter mode.
+pub fn estimator_mode_code(mode: FilterMode) -> u8 {
+    match mode {
+        FilterMode::Fixed => ins_messages::ESTIMATOR_MODE_FIXED,
+        FilterMode::Offset => ins_messages::ESTIMATOR_MODE_OFFSET,
+        FilterMode::OffsetAndSensitivity => ins_messages::ESTIMATOR_MODE_OFFSET_SENSITIVITY,
+        FilterMode::Joint => ins_messages::ESTIMATOR_MODE_JOINT,
+    }
 }
 
 /// What the pipeline refused or did on its own, since start.
@@ -124,8 +135,8 @@ struct PushedFix {
 #[derive(Debug)]
 pub struct EstimatorPipeline {
     nav_config: NavigatorConfig,
-    navigator: Navigator,
-    calibration: NominalCalibration,
+    estimator: Estimator,
+    check: SampleCheck,
     estimator_mode: u8,
     horizon_us: u64,
     pending: VecDeque<PendingFix>,
@@ -143,17 +154,22 @@ pub struct EstimatorPipeline {
 }
 
 impl EstimatorPipeline {
-    /// For an installation. Runs the fixed calibration whatever `filter.mode` asks (the
-    /// primary filters are not there yet): see [`EstimatorPipeline::mode_refused`].
+    /// For an installation, in its `filter.mode`.
     pub fn new(config: &Config) -> Result<Self, PipelineError> {
+        Self::with_mode(config, config.filter().mode)
+    }
+
+    /// For an installation, in `mode` whatever its configuration says.
+    pub fn with_mode(config: &Config, mode: FilterMode) -> Result<Self, PipelineError> {
         let nav_config = navigator_config(config);
-        let navigator = Navigator::new(nav_config.clone()).ok_or(PipelineError::NavigatorConfig)?;
+        let estimator = Estimator::new(nav_config.clone(), &cascade_channels(config), mode)
+            .ok_or(PipelineError::NavigatorConfig)?;
         let horizon_us = (nav_config.fixed_delay_horizon_s * 1e6).max(0.0) as u64;
         Ok(Self {
-            navigator,
-            nav_config,
-            calibration: NominalCalibration::new(config.channels()),
-            estimator_mode: ESTIMATOR_MODE_FIXED,
+            estimator,
+            nav_config: secondary_config(nav_config, mode),
+            check: SampleCheck::new(config.channels()),
+            estimator_mode: estimator_mode_code(mode),
             horizon_us,
             pending: VecDeque::with_capacity(FIX_QUEUE),
             pushed: VecDeque::with_capacity(FIX_QUEUE * 2),
@@ -168,11 +184,9 @@ impl EstimatorPipeline {
         })
     }
 
-    /// The `filter.mode` of `config` when it asks for a mode this pipeline does not run
-    /// (anything but `"fixed"` until the primary filters come), for the process to warn.
-    pub fn mode_refused(config: &Config) -> Option<FilterMode> {
-        let mode = config.filter().mode;
-        (mode != FilterMode::Fixed).then_some(mode)
+    /// The estimator (primary and secondary filters).
+    pub fn estimator(&self) -> &Estimator {
+        &self.estimator
     }
 
     /// Counters so far.
@@ -182,7 +196,7 @@ impl EstimatorPipeline {
 
     /// Navigator counters, summed over every timeline.
     pub fn navigator_counters(&self) -> NavigatorCounters {
-        sum_counters(&self.earlier, &self.navigator.counters())
+        sum_counters(&self.earlier, &self.estimator.navigator().counters())
     }
 
     /// Takes a GNSS fix (any time order) for the merge. Refused (counted) if invalid, without
@@ -239,8 +253,8 @@ impl EstimatorPipeline {
     /// refused. No allocation.
     pub fn push_raw(&mut self, raw: &RawImuSample) -> Result<Option<NavSolution>, RawReject> {
         self.counters.raw_received += 1;
-        let sample = match self.calibration.convert(raw) {
-            Ok(sample) => sample,
+        let (time_s, saturated_mask) = match self.check.check(raw) {
+            Ok(checked) => checked,
             Err(e) => {
                 match e {
                     RawReject::Invalid(_) => self.counters.raw_invalid += 1,
@@ -269,13 +283,18 @@ impl EstimatorPipeline {
             self.pending.pop_front();
             self.give_navigator(fix);
         }
-        if !self.navigator.push_imu(&sample) {
+        let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
+        let volts = raw.volts.get(..n).unwrap_or(&[]);
+        if !self
+            .estimator
+            .push_sample(time_s, volts, None, saturated_mask)
+        {
             self.counters.raw_refused += 1;
             return Ok(None);
         }
         self.last_raw_host_ns = raw.header.host_time_ns;
         self.mature_fixes(t_us.saturating_sub(self.horizon_us));
-        let Some(solution) = self.navigator.current_solution() else {
+        let Some(solution) = self.estimator.current_solution() else {
             return Ok(None);
         };
         self.last_status = Some(solution.status);
@@ -288,9 +307,9 @@ impl EstimatorPipeline {
     }
 
     fn give_navigator(&mut self, fix: PendingFix) {
-        let dropped = self.navigator.counters().gnss_dropped;
-        self.navigator.push_gnss(fix.sample);
-        if self.navigator.counters().gnss_dropped == dropped {
+        let dropped = self.estimator.navigator().counters().gnss_dropped;
+        self.estimator.push_gnss(fix.sample);
+        if self.estimator.navigator().counters().gnss_dropped == dropped {
             if self.pushed.len() == self.pushed.capacity() {
                 self.pushed.pop_front();
             }
@@ -321,7 +340,7 @@ impl EstimatorPipeline {
         self.earlier = self.navigator_counters();
         // Cannot fail: the same configuration was accepted at start.
         if let Some(navigator) = Navigator::new(self.nav_config.clone()) {
-            self.navigator = navigator;
+            self.estimator.restart_timeline(navigator);
         }
         // Pending fixes stay: acquisition publishes a fix only after the samples up to its
         // time, so what is still pending belongs to the new timeline (drained with its first
@@ -351,12 +370,23 @@ impl EstimatorPipeline {
         }
         let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
         let mut offset_v = [0.0; MAX_CHANNELS];
-        for (slot, offset) in offset_v
-            .iter_mut()
-            .zip(self.calibration.offsets_v())
-            .take(n)
-        {
-            *slot = *offset;
+        let mut offset_sigma_v = [0.0; MAX_CHANNELS];
+        let mut dk = [0.0; MAX_CHANNELS];
+        let mut dk_sigma = [0.0; MAX_CHANNELS];
+        let (mut offset_observable, mut dk_observable) = (0_u16, 0_u16);
+        for (i, offset) in self.check.offsets_v().iter().enumerate().take(n) {
+            offset_v[i] = *offset;
+        }
+        for e in self.estimator.channel_estimates(solution) {
+            if e.index >= n {
+                continue;
+            }
+            offset_v[e.index] = e.offset.0;
+            offset_sigma_v[e.index] = e.offset.1;
+            dk[e.index] = e.sensitivity_drift.0;
+            dk_sigma[e.index] = e.sensitivity_drift.1;
+            offset_observable |= u16::from(e.offset_observable) << e.index;
+            dk_observable |= u16::from(e.sensitivity_observable) << e.index;
         }
         let variance = |v: &Vector3<f64>| [v.x.max(0.0), v.y.max(0.0), v.z.max(0.0)];
         NavSolution {
@@ -385,12 +415,12 @@ impl EstimatorPipeline {
             vel_ned_var_m2ps2: variance(&solution.vel_var_ned_m2ps2),
             attitude_var_rad2: variance(&solution.att_var_rad2),
             offset_v,
-            offset_sigma_v: [0.0; MAX_CHANNELS],
-            sensitivity_drift_v_per_unit: [0.0; MAX_CHANNELS],
-            sensitivity_drift_sigma_v_per_unit: [0.0; MAX_CHANNELS],
+            offset_sigma_v,
+            sensitivity_drift_v_per_unit: dk,
+            sensitivity_drift_sigma_v_per_unit: dk_sigma,
             dead_reckoning_s: solution.dead_reckoning_s.max(0.0),
-            offset_observable_mask: 0,
-            sensitivity_observable_mask: 0,
+            offset_observable_mask: offset_observable,
+            sensitivity_observable_mask: dk_observable,
             channel_count: raw.channel_count,
             estimator_mode: self.estimator_mode,
             _reserved0: 0,
@@ -402,7 +432,7 @@ impl EstimatorPipeline {
     /// arriving (otherwise the filter state says waiting).
     pub fn health(&self, timing: &ProcessTiming, input_live: bool) -> EstimatorHealth {
         let c = self.navigator_counters();
-        let (pos_ratio, vel_ratio) = self.navigator.last_test_ratios();
+        let (pos_ratio, vel_ratio) = self.estimator.navigator().last_test_ratios();
         let mut status_bits = 0;
         if self.last_gnss_board_time_us.is_some() {
             status_bits |= EST_STATUS_GNSS_UPDATE_SEEN;

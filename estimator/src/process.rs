@@ -133,13 +133,7 @@ pub fn apply_realtime(options: &RealtimeOptions) -> Vec<String> {
 pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
     let config = Config::load(&options.config)
         .with_context(|| format!("configuration {}", options.config.display()))?;
-    if let Some(mode) = EstimatorPipeline::mode_refused(&config) {
-        tracing::warn!(
-            ?mode,
-            "filter.mode asks for primary filters, which this version does not have yet: \
-             running with the fixed (nominal) calibration, estimator_mode says so"
-        );
-    }
+    tracing::info!(mode = config.filter().mode.name(), "filter mode");
     let mut pipeline = EstimatorPipeline::new(&config)?;
     let ipc = config.iceoryx2();
     let iox_config = iceoryx2_config(ipc, options.iceoryx2_prefix.as_deref())?;

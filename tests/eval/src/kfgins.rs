@@ -4,12 +4,15 @@
 use std::io::{BufRead, Write};
 
 use anyhow::{Context as _, bail};
+use ins_config::{FilterMode, ProcessModel};
 use ins_estimator::eskf::ErrorProcess;
+use ins_estimator::estimator::{Estimator, physical_values};
 use ins_estimator::kfgins::{GnssReader, GnssRow, ImuReader, NavRow, write_nav_row};
 use ins_estimator::navigator::{
-    GnssPosition, GnssSample, GnssVelocity, ImuData, ImuSample, Navigator, NavigatorConfig,
-    NavigatorCounters, Solution, status,
+    GnssPosition, GnssSample, GnssVelocity, ImuData, NavigatorConfig, NavigatorCounters, Solution,
+    status,
 };
+use ins_estimator::setup::{PhysicalFigures, physical_channels};
 use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -163,6 +166,46 @@ impl KfginsConfig {
     }
 }
 
+impl KfginsConfig {
+    fn figures(&self, white: f64, bias: f64, scale: f64) -> PhysicalFigures {
+        let tau_s = self.imu.correlation_time_h * 3600.0;
+        let gm = |sigma: f64| ProcessModel::GaussMarkov {
+            sigma,
+            correlation_time_s: tau_s,
+        };
+        PhysicalFigures {
+            // A random walk of density `w` per √s is a white noise whose window mean over T
+            // has variance w²/T, the one-sided density √2·w of [`PhysicalFigures`].
+            white_noise_per_sqrt_hz: white * std::f64::consts::SQRT_2,
+            offset_sigma: bias,
+            offset_model: gm(bias),
+            sensitivity_sigma: scale,
+            sensitivity_model: gm(scale),
+        }
+    }
+
+    /// The gyros' figures for the primary filters, SI.
+    pub fn gyro_figures(&self) -> PhysicalFigures {
+        let deg = std::f64::consts::PI / 180.0;
+        let i = &self.imu;
+        self.figures(
+            i.arw_deg_per_sqrt_h * deg / 60.0,
+            i.gyro_bias_std_deg_per_h * deg / 3600.0,
+            i.gyro_scale_std_ppm * 1e-6,
+        )
+    }
+
+    /// The accelerometers' figures for the primary filters, SI.
+    pub fn accel_figures(&self) -> PhysicalFigures {
+        let i = &self.imu;
+        self.figures(
+            i.vrw_mps_per_sqrt_h / 60.0,
+            i.accel_bias_std_mgal * 1e-5,
+            i.accel_scale_std_ppm * 1e-6,
+        )
+    }
+}
+
 /// What a run did.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunReport {
@@ -186,18 +229,26 @@ sigma_n_m,sigma_e_m,sigma_d_m,sigma_vn_mps,sigma_ve_mps,sigma_vd_mps,sigma_roll_
 gyro_bias_x_dph,gyro_bias_y_dph,gyro_bias_z_dph,accel_bias_x_mgal,accel_bias_y_mgal,accel_bias_z_mgal,\
 gyro_scale_x_ppm,gyro_scale_y_ppm,gyro_scale_z_ppm,accel_scale_x_ppm,accel_scale_y_ppm,accel_scale_z_ppm,status";
 
-/// Runs the navigator over a KF-GINS IMU file and GNSS file, writing a `.nav` row for every
-/// IMU epoch once aligned (heading valid), and a CSV row beside it when `csv` is given.
+/// Runs the estimator in `mode` over a KF-GINS IMU file and GNSS file, writing a `.nav` row
+/// for every IMU epoch once aligned (heading valid), and a CSV row beside it when `csv` is
+/// given. In the cascade's modes the primary filters work in physical units (`k_nom = 1`,
+/// nominal offset 0) on the increments' mean rates and forces.
 pub fn run(
     imu: impl BufRead,
     gnss: impl BufRead,
     config: &KfginsConfig,
+    mode: FilterMode,
     nav_out: &mut impl Write,
     mut csv: Option<&mut dyn Write>,
     mut progress: impl FnMut(f64),
 ) -> anyhow::Result<RunReport> {
-    let mut navigator = Navigator::new(config.navigator_config())
-        .context("the GNSS gate probability must be in (0, 1)")?;
+    let mut estimator = Estimator::new(
+        config.navigator_config(),
+        &physical_channels(&config.gyro_figures(), &config.accel_figures()),
+        mode,
+    )
+    .context("the GNSS gate probability must be in (0, 1)")?;
+    let mut previous_t_s: Option<f64> = None;
     let mut gnss_rows = GnssReader::new(gnss).peekable();
     let mut imu_rows = ImuReader::new(imu);
     let mut report = RunReport {
@@ -219,7 +270,7 @@ pub fn run(
             match next {
                 Ok(g) if g.t_s > row.t_s => break,
                 Ok(g) => {
-                    navigator.push_gnss(gnss_sample(g));
+                    estimator.push_gnss(gnss_sample(g));
                     report.gnss_rows += 1;
                     gnss_rows.next();
                 }
@@ -230,15 +281,19 @@ pub fn run(
                 }
             }
         }
-        navigator.push_imu(&ImuSample {
-            time_s: row.t_s,
-            data: ImuData::Increments {
-                dtheta_body_rad: Vector3::from(row.dtheta_frd_rad),
-                dvel_body_mps: Vector3::from(row.dv_frd_mps),
-            },
-            saturated_mask: 0,
-        });
-        let Some(solution) = navigator.delayed_solution() else {
+        // The increments over the interval since the previous row, as mean rates and forces
+        // for the primary filters (the first row has no interval: it only starts the clock).
+        let dt_s = previous_t_s.map(|t| row.t_s - t);
+        previous_t_s = Some(row.t_s);
+        let Some(dt_s) = dt_s.filter(|dt| *dt > 0.0) else {
+            continue;
+        };
+        let data = ImuData::Increments {
+            dtheta_body_rad: Vector3::from(row.dtheta_frd_rad),
+            dvel_body_mps: Vector3::from(row.dv_frd_mps),
+        };
+        estimator.push_sample(row.t_s, &physical_values(&data, dt_s), Some(dt_s), 0);
+        let Some(solution) = estimator.navigator().delayed_solution() else {
             continue;
         };
         if solution.status & status::HEADING_VALID == 0 || solution.time_s != row.t_s {
@@ -255,7 +310,7 @@ pub fn run(
         }
     }
     report.imu_gaps = imu_rows.gaps();
-    report.counters = navigator.counters();
+    report.counters = estimator.navigator().counters();
     Ok(report)
 }
 

@@ -53,6 +53,10 @@ enum Command {
         /// it: a typical six-axis MEMS IMU, antenna at the IMU, IMU aligned with the vehicle.
         #[arg(long)]
         config: Option<PathBuf>,
+        /// fixed, offset, offset+sensitivity (the paper's cascade: primary filters per axis
+        /// in physical units) or joint (the navigation filter estimates the sensor errors).
+        #[arg(long, default_value = "offset+sensitivity", value_parser = parse_mode)]
+        mode: FilterMode,
     },
     /// A recording (`ins-acquisition --record`, `ins-sim --recording`) through the
     /// acquisition's and the estimator's pipelines, as on the vehicle but without processes;
@@ -126,6 +130,10 @@ prior and whether the filter calls dk observable. docs/paper-experiments.md expl
         /// errors itself). Default: all four, side by side.
         #[arg(long, value_delimiter = ',', value_parser = parse_mode)]
         mode: Vec<FilterMode>,
+        /// Make every GNSS outage of the scenario this long, s (they keep their starts): the
+        /// accuracy benchmark's 60 s outages on the urban drive.
+        #[arg(long)]
+        outage_s: Option<f64>,
     },
 }
 
@@ -138,7 +146,8 @@ fn main() -> ExitCode {
             out,
             csv,
             config,
-        } => run_kfgins(&imu, &gnss, &out, csv.as_deref(), config.as_deref()),
+            mode,
+        } => run_kfgins(&imu, &gnss, &out, csv.as_deref(), config.as_deref(), mode),
         Command::Recording {
             recording,
             config,
@@ -163,8 +172,10 @@ fn main() -> ExitCode {
             seeds,
             errors_csv,
             mode,
+            outage_s,
         } => run_sim(
             &scenario,
+            outage_s,
             config.as_deref(),
             duration,
             (seed, seeds),
@@ -187,6 +198,7 @@ fn run_kfgins(
     out: &std::path::Path,
     csv: Option<&std::path::Path>,
     config: Option<&std::path::Path>,
+    mode: FilterMode,
 ) -> anyhow::Result<()> {
     let config = match config {
         Some(path) => {
@@ -213,6 +225,7 @@ fn run_kfgins(
         open(imu)?,
         open(gnss)?,
         &config,
+        mode,
         &mut nav_out,
         csv_out.as_mut().map(|w| w as &mut dyn Write),
         |t_s| bar.set_message(format!("t = {t_s:.1} s")),
@@ -339,17 +352,27 @@ fn parse_mode(text: &str) -> Result<FilterMode, String> {
 
 fn run_sim(
     scenario: &str,
+    outage_s: Option<f64>,
     config: Option<&std::path::Path>,
     duration: Option<f64>,
     (seed, seeds): (u64, u64),
     modes: &[FilterMode],
     errors_csv: Option<&std::path::Path>,
 ) -> anyhow::Result<()> {
-    let scenario = match Scenario::builtin(scenario) {
+    let mut scenario = match Scenario::builtin(scenario) {
         Some(s) => s,
         None => Scenario::load(std::path::Path::new(scenario))
             .map_err(|e| anyhow::anyhow!("scenario {scenario}: {e}"))?,
     };
+    if let Some(length_s) = outage_s {
+        anyhow::ensure!(
+            length_s.is_finite() && length_s > 0.0,
+            "--outage-s must be a positive number of seconds"
+        );
+        for window in &mut scenario.outages {
+            window.duration_s = length_s;
+        }
+    }
     let config = load_config(config)?;
     let modes = if modes.is_empty() {
         FilterMode::ALL.to_vec()
