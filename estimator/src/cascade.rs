@@ -54,8 +54,14 @@ pub const ROAD_TILT_RATE_SIGMA_RADPS: f64 = 0.017_453_3;
 /// Vertical acceleration of a car when the receiver gives no vertical velocity (NMEA), taken
 /// as zero with this sigma, m/s².
 const ROAD_VERTICAL_ACCEL_SIGMA_MPS2: f64 = 0.3;
-/// Change of the sideslip angle's rate (course against heading), rad/s.
+/// Change of the sideslip angle's rate (course against heading) over one fix interval, rad/s.
 const SLIP_RATE_SIGMA_RADPS: f64 = 0.005;
+/// Sideslip angle of a car (course against heading) at either end of a rate window, rad.
+const SLIP_ANGLE_SIGMA_RAD: f64 = 0.005;
+/// Length of the windows over which the turn rate is taken from the change of course, s:
+/// the course errors of the fixes inside cancel, so a longer window knows the mean rate
+/// better, up to the road's tilt rates and the sideslip.
+const RATE_WINDOW_S: f64 = 5.0;
 /// How long a residual sensor error persists, for the secondary filter's noise, s: the
 /// primary filters' uncertainty is a slowly varying error, not white noise, and integrates
 /// over about this long before the next references correct it.
@@ -135,6 +141,16 @@ struct Snapshot {
     integral: [f64; MAX_CHANNELS],
 }
 
+/// A turn-rate window being collected: from its first fix on, the course change summed over
+/// the fixes since (unwrapped).
+#[derive(Debug, Clone, Copy)]
+struct RateWindow {
+    start_s: f64,
+    start_course_var: f64,
+    last_course_rad: f64,
+    turned_rad: f64,
+}
+
 #[derive(Debug, Clone, Copy)]
 struct FixVelocity {
     time_s: f64,
@@ -149,6 +165,9 @@ struct FixVelocity {
 struct Reference {
     start_s: f64,
     end_s: f64,
+    /// Whether the rate and the force parts are to be fused.
+    use_rate: bool,
+    use_force: bool,
     rate_body_radps: Vector3<f64>,
     rate_cov: Matrix3<f64>,
     force_body_mps2: Vector3<f64>,
@@ -174,6 +193,7 @@ pub struct Cascade {
     previous_fix: Option<FixVelocity>,
     /// A fix whose window the samples have not reached yet.
     pending_fix: Option<FixVelocity>,
+    rate_window: Option<RateWindow>,
     next_standstill_s: f64,
     fixed_calibrated: bool,
     counters: CascadeCounters,
@@ -216,6 +236,7 @@ impl Cascade {
             filter_time_s: None,
             previous_fix: None,
             pending_fix: None,
+            rate_window: None,
             next_standstill_s: f64::NEG_INFINITY,
             fixed_calibrated: false,
             counters: CascadeCounters::default(),
@@ -323,6 +344,7 @@ impl Cascade {
         self.filter_time_s = None;
         self.previous_fix = None;
         self.pending_fix = None;
+        self.rate_window = None;
         self.next_standstill_s = f64::NEG_INFINITY;
     }
 
@@ -434,14 +456,20 @@ impl Cascade {
         let aligned = solution.status & status::ALIGNED != 0;
         if let Some(fix) = self.pending_fix.filter(|f| f.time_s <= newest) {
             self.pending_fix = None;
-            if let Some(previous) = self.previous_fix {
-                let dt = fix.time_s - previous.time_s;
-                if aligned && !standstill && (FIX_INTERVAL_S.0..=FIX_INTERVAL_S.1).contains(&dt) {
-                    if let Some(reference) = self.gnss_reference(&previous, &fix, solution) {
+            let usable = aligned && !standstill;
+            match self.previous_fix {
+                Some(previous)
+                    if usable
+                        && (FIX_INTERVAL_S.0..=FIX_INTERVAL_S.1)
+                            .contains(&(fix.time_s - previous.time_s)) =>
+                {
+                    if let Some(reference) = self.gnss_reference(&previous, &fix, solution, None) {
                         self.counters.gnss_references += 1;
                         self.fuse(&reference);
                     }
+                    self.turn_rate(&previous, &fix, solution);
                 }
+                _ => self.rate_window = None,
             }
             self.previous_fix = Some(fix);
         }
@@ -452,6 +480,42 @@ impl Cascade {
             }
             // Without references the sigmas grow as the drift models say.
             self.predict_to(solution.time_s);
+        }
+    }
+
+    /// Extends the turn-rate window by the interval `previous`..`fix` and fuses it once it is
+    /// [`RATE_WINDOW_S`] long; a fix too slow for a course ends the window unused.
+    fn turn_rate(&mut self, previous: &FixVelocity, fix: &FixVelocity, solution: &Solution) {
+        let course = |f: &FixVelocity| f.vel_ned_mps.y.atan2(f.vel_ned_mps.x);
+        let speed = |f: &FixVelocity| f.vel_ned_mps.xy().norm();
+        if speed(previous) < MIN_COURSE_SPEED_MPS || speed(fix) < MIN_COURSE_SPEED_MPS {
+            self.rate_window = None;
+            return;
+        }
+        let mut window = self.rate_window.unwrap_or_else(|| {
+            let v = previous.vel_ned_mps;
+            let s = previous.sigma_ned_mps;
+            let speed2 = v.xy().norm_squared();
+            RateWindow {
+                start_s: previous.time_s,
+                start_course_var: (s.x * s.x * v.y * v.y + s.y * s.y * v.x * v.x)
+                    / (speed2 * speed2),
+                last_course_rad: course(previous),
+                turned_rad: 0.0,
+            }
+        });
+        let c = course(fix);
+        window.turned_rad += wrap_pi(c - window.last_course_rad);
+        window.last_course_rad = c;
+        if fix.time_s - window.start_s < RATE_WINDOW_S {
+            self.rate_window = Some(window);
+            return;
+        }
+        // The next window starts where this one ends.
+        self.rate_window = None;
+        if let Some(reference) = self.gnss_reference(previous, fix, solution, Some(&window)) {
+            self.counters.gnss_references += 1;
+            self.fuse(&reference);
         }
     }
 
@@ -522,7 +586,13 @@ impl Cascade {
                 continue;
             };
             f.predict(dt);
-            let Some(mean) = mean else { continue };
+            let covered = match c.quantity {
+                Quantity::Rate => reference.use_rate,
+                Quantity::Force => reference.use_force,
+            };
+            let Some(mean) = mean.filter(|_| covered) else {
+                continue;
+            };
             match f.update(mean, x_ref, u_var, x_var) {
                 Outcome::Fused(_) => self.counters.fused += 1,
                 Outcome::Rejected(_) => self.counters.rejected += 1,
@@ -565,12 +635,14 @@ impl Cascade {
         )
     }
 
-    /// The GNSS reference between two fixes; `None` when something needed is missing.
+    /// The GNSS reference between two fixes: the force over the interval, or with `window`
+    /// the turn rate over the window ending at `b`; `None` when something needed is missing.
     fn gnss_reference(
         &self,
         a: &FixVelocity,
         b: &FixVelocity,
         solution: &Solution,
+        window: Option<&RateWindow>,
     ) -> Option<Reference> {
         let dt = b.time_s - a.time_s;
         let nav = &solution.nav;
@@ -596,7 +668,7 @@ impl Cascade {
             let speed2 = v.xy().norm_squared();
             (s.x * s.x * v.y * v.y + s.y * s.y * v.x * v.x) / (speed2 * speed2)
         };
-        let (yaw, yaw_var, yaw_rate, yaw_rate_var) = if moving {
+        let (yaw, yaw_var, mut yaw_rate, mut yaw_rate_var) = if moving {
             let (ca, cb) = (course(&va), course(&vb));
             let (var_a, var_b) = (
                 course_var(&va, &a.sigma_ned_mps),
@@ -617,6 +689,17 @@ impl Cascade {
         } else {
             return None;
         };
+        // Over a rate window, the course change since its start (the errors of the fixes in
+        // between cancel: only the two ends' count) and a road's tilt rates averaged over it.
+        let mut tilt_rate_var = ROAD_TILT_RATE_SIGMA_RADPS * ROAD_TILT_RATE_SIGMA_RADPS;
+        if let Some(w) = window {
+            let span = b.time_s - w.start_s;
+            let end_var = course_var(&vb, &b.sigma_ned_mps);
+            yaw_rate = w.turned_rad / span;
+            yaw_rate_var = (w.start_course_var + end_var) / (span * span)
+                + 2.0 * SLIP_ANGLE_SIGMA_RAD * SLIP_ANGLE_SIGMA_RAD / (span * span);
+            tilt_rate_var /= span.max(1.0);
+        }
         let vehicle = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
         let nav_from_body = vehicle * UnitQuaternion::from(self.vehicle_from_body);
         let body_from_nav = nav_from_body.inverse().to_rotation_matrix();
@@ -638,7 +721,6 @@ impl Cascade {
         let (sr, cr) = roll.sin_cos();
         let (sp, cp) = pitch.sin_cos();
         let omega_nb_v = Vector3::new(-yaw_rate * sp, yaw_rate * sr * cp, yaw_rate * cr * cp);
-        let tilt_rate_var = ROAD_TILT_RATE_SIGMA_RADPS * ROAD_TILT_RATE_SIGMA_RADPS;
         let rate_var_v = Vector3::new(
             tilt_rate_var + sp * sp * yaw_rate_var,
             tilt_rate_var * cr * cr + (sr * cp).powi(2) * yaw_rate_var,
@@ -649,8 +731,10 @@ impl Cascade {
         let rate_cov =
             body_from_vehicle * Matrix3::from_diagonal(&rate_var_v) * body_from_vehicle.transpose();
         Some(Reference {
-            start_s: a.time_s,
+            start_s: window.map_or(a.time_s, |w| w.start_s),
             end_s: b.time_s,
+            use_rate: window.is_some(),
+            use_force: window.is_none(),
             rate_body_radps: rate_body,
             rate_cov,
             force_body_mps2: force_body,
@@ -679,6 +763,8 @@ fn standstill_reference(solution: &Solution, start_s: f64, end_s: f64) -> Refere
     Reference {
         start_s,
         end_s,
+        use_rate: true,
+        use_force: true,
         rate_body_radps: c_bn * earth_n,
         rate_cov: c_bn * Matrix3::from_diagonal(&earth_var_n) * c_bn.transpose(),
         force_body_mps2: c_bn * m,
