@@ -1,10 +1,9 @@
 //! The reference paper's primary-filter experiments (§4 "Error correction principle",
 //! fig. 4.1, 4.2, 4.5 and 4.6), reproduced on the simulator with the paper's sensor set
-//! (`deploy/config/paper-adxl05-gyrostar-16hz.toml`) and the estimator's
-//! [`PrimaryFilter`](ins_estimator::primary::PrimaryFilter): each experiment is simulated,
-//! drawn as an SVG figure ([`crate::plot`]) and summed up in a row of figures
-//! ([`Summary`]). `ins-eval paper` runs them; docs/paper-experiments.md shows and discusses
-//! them.
+//! (`deploy/config/paper-adxl05-gyrostar-16hz.toml`) and the estimator's [`PrimaryFilter`]:
+//! each experiment is simulated, drawn as an SVG figure ([`crate::plot`]) and summed up in a
+//! row of figures ([`Summary`]). `ins-eval paper` runs them; docs/paper-experiments.md shows
+//! and discusses them.
 //!
 //! - [`Experiment::DriftAtRest`] (fig. 4.1–4.2): the immobile sensors read through their
 //!   nominal calibration `x = (U − b_nom)/k_nom`: the offsets' drift shows as an apparent
