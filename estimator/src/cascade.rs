@@ -27,6 +27,8 @@
 //! arrives late (the receiver's latency) still gets the exact window of samples between its
 //! time of validity and the previous one's. Nothing allocates after construction.
 
+use std::collections::VecDeque;
+
 use ins_messages::MAX_CHANNELS;
 use nalgebra::{Matrix3, Rotation3, UnitQuaternion, Vector3};
 
@@ -40,6 +42,9 @@ const RING: usize = 8192;
 /// Shortest interval between two snapshots of the running integrals, s: at higher sample
 /// rates the integral is interpolated between snapshots (exact at both ends).
 const SNAPSHOT_INTERVAL_S: f64 = 0.005;
+/// Fixes waiting for the secondary filter to pass their time, at most (the delay horizon
+/// over the fix interval, with room).
+const PENDING_FIXES: usize = 32;
 /// Interval of standstill references, s (successive windows are independent).
 const STANDSTILL_WINDOW_S: f64 = 1.0;
 /// Length of the fixed mode's one offset calibration at standstill, s.
@@ -192,7 +197,7 @@ pub struct Cascade {
     filter_time_s: Option<f64>,
     previous_fix: Option<FixVelocity>,
     /// A fix whose window the samples have not reached yet.
-    pending_fix: Option<FixVelocity>,
+    pending_fixes: VecDeque<FixVelocity>,
     rate_window: Option<RateWindow>,
     next_standstill_s: f64,
     fixed_calibrated: bool,
@@ -235,7 +240,7 @@ impl Cascade {
             newest_s: None,
             filter_time_s: None,
             previous_fix: None,
-            pending_fix: None,
+            pending_fixes: VecDeque::with_capacity(PENDING_FIXES),
             rate_window: None,
             next_standstill_s: f64::NEG_INFINITY,
             fixed_calibrated: false,
@@ -343,7 +348,7 @@ impl Cascade {
         self.newest_s = None;
         self.filter_time_s = None;
         self.previous_fix = None;
-        self.pending_fix = None;
+        self.pending_fixes.clear();
         self.rate_window = None;
         self.next_standstill_s = f64::NEG_INFINITY;
     }
@@ -425,37 +430,51 @@ impl Cascade {
             sigma_ned_mps: sigma,
             has_down: v.has_down,
         };
-        // One pending at a time: a newer fix replaces the older as the window's end (the
-        // older becomes its start).
-        if let Some(older) = self.pending_fix.replace(velocity) {
-            if older.time_s < velocity.time_s {
-                self.previous_fix = Some(older);
-            }
+        // In time order (the navigator's merge gives them so); a full queue drops its oldest,
+        // the capacity is preallocated.
+        if self
+            .pending_fixes
+            .back()
+            .is_some_and(|f| f.time_s >= velocity.time_s)
+        {
+            return;
         }
+        if self.pending_fixes.len() == PENDING_FIXES {
+            self.pending_fixes.pop_front();
+        }
+        self.pending_fixes.push_back(velocity);
     }
 
-    /// Whether [`Cascade::process`] has work: a fix whose window the samples have reached, or
-    /// the once-a-window look at standstill and prediction. Cheap; call after each sample.
-    pub fn due(&self) -> bool {
-        let Some(newest) = self.newest_s else {
-            return false;
-        };
+    /// Whether [`Cascade::process`] has work at the secondary filter's time `filter_time_s`
+    /// (the horizon behind the newest sample): a fix the filter has passed, or the
+    /// once-a-window look at standstill and prediction. Keyed to the filter's time, not to
+    /// when a fix arrived, so the result does not depend on the arrival (within the
+    /// horizon). Cheap; call after each sample.
+    pub fn due(&self, filter_time_s: f64) -> bool {
         self.mode != CascadeMode::Nominal
-            && (self.pending_fix.is_some_and(|f| f.time_s <= newest)
-                || newest >= self.next_standstill_s)
+            && (self
+                .pending_fixes
+                .front()
+                .is_some_and(|f| f.time_s <= filter_time_s)
+                || filter_time_s >= self.next_standstill_s)
     }
 
-    /// Fuses what is due with the secondary filter's solution (its attitude, standstill
-    /// status and variances).
+    /// Fuses what is due with the secondary filter's solution at its time (its attitude,
+    /// standstill status and variances).
     pub fn process(&mut self, solution: &Solution) {
         if self.mode == CascadeMode::Nominal {
             return;
         }
-        let newest = self.newest_s.unwrap_or(f64::NEG_INFINITY);
+        let newest = solution.time_s;
         let standstill = solution.status & status::STANDSTILL != 0;
         let aligned = solution.status & status::ALIGNED != 0;
-        if let Some(fix) = self.pending_fix.filter(|f| f.time_s <= newest) {
-            self.pending_fix = None;
+        while let Some(fix) = self
+            .pending_fixes
+            .front()
+            .copied()
+            .filter(|f| f.time_s <= newest)
+        {
+            self.pending_fixes.pop_front();
             let usable = aligned && !standstill;
             match self.previous_fix {
                 Some(previous)

@@ -94,7 +94,8 @@ impl Estimator {
             data,
             saturated_mask,
         });
-        if self.cascade.due() {
+        let filter_time_s = self.navigator.filter_time_s().unwrap_or(f64::NEG_INFINITY);
+        if self.cascade.due(filter_time_s) {
             if let Some(solution) = self.navigator.delayed_solution() {
                 self.cascade.process(&solution);
                 if self.mode != FilterMode::Joint {

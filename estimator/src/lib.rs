@@ -20,4 +20,5 @@ pub mod pipeline;
 pub mod primary;
 pub mod process;
 pub mod setup;
+pub mod state_file;
 pub mod strapdown;

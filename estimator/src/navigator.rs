@@ -66,6 +66,13 @@ pub mod status {
 const DEGRADED_HOLD_S: f64 = 5.0;
 /// The GNSS's own down velocity is rarely worth more than this, m/s (NMEA gives none).
 const MIN_VELOCITY_SIGMA_MPS: f64 = 0.01;
+/// Faster than this, m/s, the solution has diverged (the NaN guard resets it).
+const MAX_PLAUSIBLE_SPEED_MPS: f64 = 500.0;
+/// A position variance above this, m² (1000 km σ), is a diverged covariance.
+const MAX_PLAUSIBLE_POSITION_VAR_M2: f64 = 1e12;
+/// Interval of the reduced set's roll-levelling pseudo-measurement, s: successive ones see the
+/// same road, so more often would count the same bank again.
+pub const ROLL_LEVEL_INTERVAL_S: f64 = 5.0;
 /// Capacity of the queue of fixes waiting for their time.
 const GNSS_QUEUE: usize = 64;
 /// Highest IMU rate the delay queue is sized for, Hz; beyond it the horizon shrinks (counted).
@@ -197,6 +204,10 @@ pub struct NavigatorConfig {
     pub constraint_lateral_sigma_mps: f64,
     /// Constraint sigma of the vertical velocity, m/s.
     pub constraint_vertical_sigma_mps: f64,
+    /// With the reduced set, the vehicle's roll is held near level with this sigma, rad, once
+    /// every [`ROLL_LEVEL_INTERVAL_S`] while driving: with no lateral accelerometer nothing
+    /// else observes roll, and a road's bank and a car's body roll stay within a few degrees.
+    pub reduced_set_roll_sigma_rad: f64,
     /// Interval between constraint and standstill updates, s: more often adds nothing, since
     /// successive ones are not independent.
     pub constraint_interval_s: f64,
@@ -260,6 +271,7 @@ impl NavigatorConfig {
             vehicle_constraint: true,
             constraint_lateral_sigma_mps: 0.2,
             constraint_vertical_sigma_mps: 0.1,
+            reduced_set_roll_sigma_rad: 3.0 * deg,
             constraint_interval_s: 0.1,
             standstill: StandstillConfig {
                 window_s: 1.0,
@@ -467,6 +479,7 @@ pub struct Navigator {
     /// Time and position of the previous fix with one, for a course from positions.
     previous_fix: Option<(f64, GnssPosition)>,
     next_constraint_s: f64,
+    next_roll_level_s: f64,
     next_zero_rate_s: f64,
     last_gnss_fused_s: Option<f64>,
     last_position_fix_s: Option<f64>,
@@ -540,6 +553,7 @@ impl Navigator {
             motion: None,
             previous_fix: None,
             next_constraint_s: f64::NEG_INFINITY,
+            next_roll_level_s: f64::NEG_INFINITY,
             next_zero_rate_s: f64::NEG_INFINITY,
             last_gnss_fused_s: None,
             last_position_fix_s: None,
@@ -664,6 +678,12 @@ impl Navigator {
             }
         }
         true
+    }
+
+    /// Time of the newest sample the filter has processed (the horizon behind the newest
+    /// input), s; `None` before the first.
+    pub fn filter_time_s(&self) -> Option<f64> {
+        self.filter_time_s
     }
 
     /// The solution at the newest sample processed by the filter (the horizon behind the
@@ -904,10 +924,14 @@ impl Navigator {
                 self.zero_velocity_update();
             } else if self.config.vehicle_constraint && self.phase == Phase::Navigating {
                 self.constraint_update();
+                if self.config.reduced_set && sample.time_s >= self.next_roll_level_s {
+                    self.next_roll_level_s = sample.time_s + ROLL_LEVEL_INTERVAL_S;
+                    self.roll_level_update();
+                }
             }
         }
         self.fuse_due_gnss(sample.time_s);
-        if !(self.filter.is_finite() && self.strapdown.state().is_finite()) {
+        if !(self.filter.is_finite() && self.strapdown.state().is_finite() && self.plausible()) {
             self.nan_reset(sample.time_s);
             return;
         }
@@ -1267,6 +1291,49 @@ impl Navigator {
         }
     }
 
+    /// Whether the state is one a land vehicle can be in: a diverged filter's numbers grow
+    /// without bound long before they overflow to infinity, and are as useless.
+    fn plausible(&self) -> bool {
+        let p = self.filter.covariance();
+        self.strapdown.state().vel_ned_mps.norm() < MAX_PLAUSIBLE_SPEED_MPS
+            && (POS..POS + 3).all(|i| p[(i, i)] < MAX_PLAUSIBLE_POSITION_VAR_M2)
+    }
+
+    /// The reduced set's roll pseudo-measurement: the vehicle's roll is zero with
+    /// [`NavigatorConfig::reduced_set_roll_sigma_rad`]. `H` by central differences of the roll
+    /// of `(I + [δφ×])·Ĉ` (the truth for an error δφ, `Ĉ = (I − [φ×])·C`).
+    fn roll_level_update(&mut self) {
+        self.filter.flush();
+        let nav = *self.strapdown.state();
+        let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
+        let body_from_vehicle = self.config.vehicle_from_body.matrix().transpose();
+        let roll_of = |m: &Matrix3<f64>| {
+            let nv = m * body_from_vehicle;
+            nv[(2, 1)].atan2(nv[(2, 2)])
+        };
+        let roll = roll_of(&c);
+        let eps = 1e-6;
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        for k in 0..3 {
+            let mut e = Vector3::zeros();
+            e[k] = eps;
+            let plus = (Matrix3::identity() + e.cross_matrix()) * c;
+            let minus = (Matrix3::identity() - e.cross_matrix()) * c;
+            h[(0, ATT + k)] = -wrap_pi(roll_of(&plus) - roll_of(&minus)) / (2.0 * eps);
+        }
+        let z = SVector::<f64, 1>::new(roll);
+        let r = SMatrix::<f64, 1, 1>::new(self.config.reduced_set_roll_sigma_rad.powi(2));
+        let mut nav_mut = nav;
+        // Not gated, as the velocity constraint: a roll that has drifted far is what it is for.
+        match self.filter.update(&mut nav_mut, &z, &h, &r, f64::INFINITY) {
+            UpdateOutcome::Accepted { .. } => {
+                self.counters.constraint_updates += 1;
+                self.apply(nav_mut);
+            }
+            _ => self.counters.singular_updates += 1,
+        }
+    }
+
     /// At rest: zero velocity, and the gyros read only the Earth's rate (so what is left is
     /// their bias).
     fn zero_velocity_update(&mut self) {
@@ -1507,16 +1574,32 @@ impl Navigator {
         nav.lat_rad = position.lat_rad - lever.x / rm_h;
         nav.lon_rad = position.lon_rad - lever.y / (rn_h * position.lat_rad.cos());
         nav.height_m = position.height_m + lever.z;
+        let mut attitude_reset = false;
         if let Some(v) = velocity {
             nav.vel_ned_mps.x = v.vel_ned_mps.x;
             nav.vel_ned_mps.y = v.vel_ned_mps.y;
             if v.has_down {
                 nav.vel_ned_mps.z = v.vel_ned_mps.z;
             }
+            // A solution that drifted this far has most likely lost its attitude too: the
+            // heading comes back from the course, and with the reduced set (whose tilt nothing
+            // but its gyros kept) roll and pitch from level.
+            let speed_mps = v.vel_ned_mps.x.hypot(v.vel_ned_mps.y);
+            if speed_mps >= self.config.alignment_speed_mps {
+                let (mut roll, mut pitch, _) = nav.roll_pitch_yaw_rad();
+                if self.config.reduced_set {
+                    (roll, pitch) = (0.0, 0.0);
+                }
+                let course = v.vel_ned_mps.y.atan2(v.vel_ned_mps.x);
+                let yaw = self.body_yaw_for_course(roll, pitch, course);
+                nav.q_nav_from_body = UnitQuaternion::from_euler_angles(roll, pitch, yaw);
+                attitude_reset = true;
+            }
         }
         let mut p = *self.filter.covariance();
         let initial = self.initial_covariance(Some(self.config.initial_heading_sigma_rad));
-        for i in POS..VEL + 3 {
+        let last = if attitude_reset { ATT + 3 } else { VEL + 3 };
+        for i in POS..last {
             set_uncorrelated(&mut p, i, initial[(i, i)]);
         }
         self.filter.set_covariance(p);

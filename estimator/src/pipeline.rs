@@ -39,6 +39,7 @@ use ins_messages::{
 use nalgebra::Vector3;
 use thiserror::Error;
 
+use crate::cascade::CascadeChannel;
 use crate::earth::{ECCENTRICITY_SQ, SEMI_MAJOR_AXIS_M};
 use crate::estimator::{Estimator, secondary_config};
 use crate::inputs::{FixReject, RawReject, SampleCheck, gnss_sample};
@@ -161,8 +162,18 @@ impl EstimatorPipeline {
 
     /// For an installation, in `mode` whatever its configuration says.
     pub fn with_mode(config: &Config, mode: FilterMode) -> Result<Self, PipelineError> {
+        Self::with_channels(config, mode, &cascade_channels(config))
+    }
+
+    /// For an installation, in `mode`, with the primary filters' channels given (their
+    /// initial values from a state file, say: [`crate::state_file`]).
+    pub fn with_channels(
+        config: &Config,
+        mode: FilterMode,
+        channels: &[CascadeChannel],
+    ) -> Result<Self, PipelineError> {
         let nav_config = navigator_config(config);
-        let estimator = Estimator::new(nav_config.clone(), &cascade_channels(config), mode)
+        let estimator = Estimator::new(nav_config.clone(), channels, mode)
             .ok_or(PipelineError::NavigatorConfig)?;
         let horizon_us = (nav_config.fixed_delay_horizon_s * 1e6).max(0.0) as u64;
         Ok(Self {

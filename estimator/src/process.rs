@@ -23,6 +23,8 @@ use ins_ipc::{Receiver, Sender, ServiceLimits, create_node, iceoryx2_config, mon
 use ins_messages::{EstimatorHealth, GnssFix, NavSolution, RawImuSample};
 
 use crate::pipeline::{EstimatorPipeline, PipelineCounters, ProcessTiming};
+use crate::setup;
+use crate::state_file::SavedEstimates;
 
 /// Wake-up period without input: health, stop flag, input liveness.
 pub const TICK: Duration = Duration::from_millis(100);
@@ -133,8 +135,15 @@ pub fn apply_realtime(options: &RealtimeOptions) -> Vec<String> {
 pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
     let config = Config::load(&options.config)
         .with_context(|| format!("configuration {}", options.config.display()))?;
-    tracing::info!(mode = config.filter().mode.name(), "filter mode");
-    let mut pipeline = EstimatorPipeline::new(&config)?;
+    let mode = config.filter().mode;
+    tracing::info!(mode = mode.name(), "filter mode");
+    let state_file = config.storage().state_file.clone();
+    let mut channels = setup::cascade_channels(&config);
+    if let Some(path) = &state_file {
+        start_from_state_file(path, &mut channels);
+    }
+    let mut pipeline = EstimatorPipeline::with_channels(&config, mode, &channels)?;
+    let saver = state_file.map(StateSaver::start);
     let ipc = config.iceoryx2();
     let iox_config = iceoryx2_config(ipc, options.iceoryx2_prefix.as_deref())?;
     let node = create_node(&iox_config, "ins-estimator")?;
@@ -198,10 +207,17 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
                 }
                 ins_ipc::sd_notify::notify_watchdog();
                 state.on_tick(&pipeline, &mut health_out);
+                if let Some(saver) = &saver {
+                    saver.offer(&pipeline, false);
+                }
             }
             CallbackProgression::Continue
         });
         result.map_err(|e| anyhow::anyhow!("waiting: {e:?}"))?;
+    }
+    if let Some(saver) = saver {
+        saver.offer(&pipeline, true);
+        saver.finish();
     }
     state.summary.counters = *pipeline.counters();
     tracing::info!(
@@ -212,6 +228,98 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         "estimator stopping"
     );
     Ok(state.summary)
+}
+
+/// How often the primary filters' estimates are saved, s.
+const STATE_SAVE_INTERVAL_S: u64 = 60;
+
+/// Starts `channels` from the state file if there is a usable one; says why not otherwise.
+fn start_from_state_file(path: &std::path::Path, channels: &mut [crate::cascade::CascadeChannel]) {
+    if !path.exists() {
+        tracing::info!(path = %path.display(), "no state file yet: starting from the configured calibration");
+        return;
+    }
+    let result = SavedEstimates::read(path)
+        .map_err(|e| e.to_string())
+        .and_then(|saved| saved.apply(channels, unix_now_s()));
+    match result {
+        Ok(n) => {
+            tracing::info!(path = %path.display(), channels = n, "started from the saved estimates");
+        }
+        Err(e) => {
+            tracing::warn!("state file not used ({e}): starting from the configured calibration");
+        }
+    }
+}
+
+fn unix_now_s() -> f64 {
+    std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0.0, |d| d.as_secs_f64())
+}
+
+/// Writes the state file on a thread of its own, so that a slow disk (an SD card's fsync can
+/// take a second) never delays the samples: the loop offers the estimates once a minute and
+/// at the end; an offer while a write is still going is skipped.
+struct StateSaver {
+    path: std::path::PathBuf,
+    sender: std::sync::mpsc::SyncSender<SavedEstimates>,
+    thread: std::thread::JoinHandle<()>,
+    next: std::cell::Cell<std::time::Instant>,
+}
+
+impl StateSaver {
+    fn start(path: std::path::PathBuf) -> Self {
+        let (sender, receiver) = std::sync::mpsc::sync_channel::<SavedEstimates>(1);
+        let target = path.clone();
+        let thread = std::thread::spawn(move || {
+            for saved in receiver {
+                if let Err(e) = saved.write_atomic(&target) {
+                    tracing::warn!(path = %target.display(), "cannot write the state file: {e}");
+                }
+            }
+        });
+        Self {
+            path,
+            sender,
+            thread,
+            next: std::cell::Cell::new(
+                std::time::Instant::now() + Duration::from_secs(STATE_SAVE_INTERVAL_S),
+            ),
+        }
+    }
+
+    /// Offers the current estimates when due (or `now`); only in the cascade's modes and once
+    /// the filter has a solution.
+    fn offer(&self, pipeline: &EstimatorPipeline, now: bool) {
+        if !now && std::time::Instant::now() < self.next.get() {
+            return;
+        }
+        self.next
+            .set(std::time::Instant::now() + Duration::from_secs(STATE_SAVE_INTERVAL_S));
+        let estimator = pipeline.estimator();
+        if estimator.mode() == ins_config::FilterMode::Joint
+            || estimator.navigator().delayed_solution().is_none()
+        {
+            return;
+        }
+        let saved = SavedEstimates::from_estimates(estimator.cascade().estimates(), unix_now_s());
+        // The last one waits for a write still going; the others are skipped then.
+        let sent = if now {
+            self.sender.send(saved).is_ok()
+        } else {
+            self.sender.try_send(saved).is_ok()
+        };
+        if !sent {
+            tracing::debug!(path = %self.path.display(), "state file write still going: skipped");
+        }
+    }
+
+    /// Waits for the last write.
+    fn finish(self) {
+        drop(self.sender);
+        let _ = self.thread.join();
+    }
 }
 
 struct LoopState {

@@ -101,3 +101,64 @@ fn navigator_samples_and_fixes_do_not_allocate() {
         "{counters:?}"
     );
 }
+
+/// The cascade in front of the navigator, in every mode, on the paper's four channels in
+/// volts: standstill references, GNSS references over fix intervals and turn-rate windows, the
+/// fixed mode's calibration, the residual noise: nothing allocates once running.
+#[test]
+fn the_cascade_does_not_allocate_in_any_mode() {
+    use ins_config::{Config, FilterMode};
+    const PAPER: &str = include_str!("../../deploy/config/paper-adxl05-gyrostar-16hz.toml");
+    let config = Config::from_toml_str(PAPER).unwrap();
+    let lat = 0.8;
+    for mode in FilterMode::ALL {
+        let mut estimator = ins_estimator::setup::estimator(&config, mode).unwrap();
+        // Channels: 0 accelerometer x (0.2 V/g), 1..3 gyros z, y, x (22.1 mV per °/s).
+        let mut step = |k: u64, speed_mps: f64, yaw_rate_dps: f64| {
+            let t = k as f64 / 16.0;
+            if k % 16 == 0 {
+                let course = (yaw_rate_dps * t).to_radians();
+                estimator.push_gnss(GnssSample {
+                    time_s: t,
+                    position: Some(GnssPosition {
+                        lat_rad: lat,
+                        lon_rad: 0.1,
+                        height_m: 0.0,
+                        sigma_ned_m: None,
+                    }),
+                    velocity: Some(GnssVelocity {
+                        vel_ned_mps: Vector3::new(
+                            speed_mps * course.cos(),
+                            speed_mps * course.sin(),
+                            0.0,
+                        ),
+                        has_down: false,
+                        sigma_ned_mps: None,
+                    }),
+                });
+            }
+            let volts = [2.5, 2.5 + 0.0221 * yaw_rate_dps, 2.5, 2.5];
+            estimator.push_sample(t, &volts, None, 0);
+            std::hint::black_box(estimator.current_solution());
+        };
+        for k in 0..800 {
+            step(k, 0.0, 0.0);
+        }
+        for k in 800..1_600 {
+            step(k, 10.0, if k % 320 < 160 { 10.0 } else { -10.0 });
+        }
+        let before = allocations();
+        for k in 1_600..3_200 {
+            step(
+                k,
+                if k < 2_400 { 10.0 } else { 0.0 },
+                if k % 320 < 160 { 10.0 } else { 0.0 },
+            );
+        }
+        assert_eq!(allocations() - before, 0, "mode {}", mode.name());
+        let counters = estimator.cascade_counters();
+        if mode != FilterMode::Joint && mode != FilterMode::Fixed {
+            assert!(counters.fused > 0, "{mode:?}: {counters:?}");
+        }
+    }
+}

@@ -56,6 +56,14 @@ impl Setup {
             1,
         );
         assert!(text.contains("mode = \"fixed\""));
+        // No state file unless a test asks for one: what one run leaves would change the next
+        // run's start, and the comparisons with the library start from the configuration.
+        let text = text.replacen(
+            "state_file = \"/var/lib/ins/state.toml\"",
+            "# no state file",
+            1,
+        );
+        assert!(!text.contains("state_file"));
         let config = dir.join("config.toml");
         std::fs::write(&config, text).unwrap();
         Self {
@@ -349,12 +357,17 @@ fn keeps_running_when_the_input_publisher_restarts() {
     assert!(estimator.running());
 
     // A new run of the publisher from the start: board time goes back, a new timeline. The
-    // NED origin is kept (the first position of the first run, the same data here), so the
-    // solutions are again the library's for the whole drive.
+    // NED origin is kept (the first position of the first run, the same data here), and so
+    // are the primary filters' estimates (the same sensors), so the solutions are the
+    // library's for the first half followed by the whole drive.
     let second_node = setup.node();
     let mut second = Feed::open(&second_node);
     second.publish(&inputs);
     let before = ends.solutions.len();
+    let both: Vec<Input> = inputs[..half].iter().chain(&inputs).cloned().collect();
+    let expected = reference(&setup.config, &both)
+        .0
+        .split_off(expected_first.len());
     ends.wait_for_solutions(before + expected.len());
     let mut renumbered: Vec<NavSolution> = ends.solutions[before..].to_vec();
     for (i, s) in renumbered.iter_mut().enumerate() {
@@ -684,4 +697,67 @@ fn a_killed_input_publisher_is_survived() {
     let (ok, log) = estimator.terminate();
     assert!(ok, "{log}");
     assert!(log.contains("timeline_restarts: 1"), "{log}");
+}
+
+/// The primary filters' estimates are kept in the state file at stop (written atomically,
+/// nothing beside it) and a restart starts from them: the library started from the same file
+/// computes what the restarted process publishes.
+#[test]
+fn the_state_file_is_written_at_stop_and_read_at_start() {
+    let setup = Setup::new("state");
+    let state = setup.dir.join("state.toml");
+    let text = std::fs::read_to_string(&setup.config).unwrap().replacen(
+        "# no state file",
+        &format!("state_file = {:?}", state.display().to_string()),
+        1,
+    );
+    std::fs::write(&setup.config, text).unwrap();
+    let inputs = drive(&setup.config, 30.0);
+    let (_, library) = reference(&setup.config, &inputs);
+
+    let node = setup.node();
+    let mut ends = Ends::open(&node);
+    let mut feed = Feed::open(&node);
+    let estimator = Estimator::spawn(&setup, &[]);
+    ends.wait_for_health("the estimator's first health", |_| true);
+    feed.publish(&inputs);
+    ends.wait_for_solutions(reference(&setup.config, &inputs).0.len());
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    assert!(log.contains("no state file yet"), "{log}");
+    let saved = ins_estimator::state_file::SavedEstimates::read(&state).unwrap();
+    let expected: Vec<_> = library.estimator().cascade().estimates().collect();
+    assert_eq!(saved.channels.len(), expected.len());
+    for (s, e) in saved.channels.iter().zip(&expected) {
+        assert_eq!(
+            (s.index, s.offset_v, s.offset_sigma_v),
+            (e.index, e.offset.0, e.offset.1)
+        );
+    }
+    // The fixed mode's standstill calibration moved the accelerometer's offset off nominal.
+    assert_ne!(saved.channels[0].offset_v, 2.5);
+    let beside: Vec<_> = std::fs::read_dir(&setup.dir)
+        .unwrap()
+        .flatten()
+        .map(|e| e.file_name().to_string_lossy().into_owned())
+        .filter(|n| n.contains(".tmp"))
+        .collect();
+    assert!(beside.is_empty(), "{beside:?}");
+
+    // Started again: from the file.
+    let estimator = Estimator::spawn(&setup, &[]);
+    let mut ends = Ends::open(&node);
+    ends.wait_for_health("the restarted estimator's health", |_| true);
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    assert!(log.contains("started from the saved estimates"), "{log}");
+
+    // A corrupt file is refused with its reason, and the configuration's calibration used.
+    std::fs::write(&state, "version = 1\nsaved_unix_s = nan\n").unwrap();
+    let estimator = Estimator::spawn(&setup, &[]);
+    let mut ends = Ends::open(&node);
+    ends.wait_for_health("health with a corrupt state file", |_| true);
+    let (ok, log) = estimator.terminate();
+    assert!(ok, "{log}");
+    assert!(log.contains("state file not used"), "{log}");
 }

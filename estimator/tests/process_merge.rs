@@ -110,7 +110,23 @@ fn board_time_going_back_or_a_board_reset_starts_a_new_timeline() {
     twice.extend_from_slice(&inputs);
     let (solutions, pipeline) = run(&config, &twice);
     assert_eq!(pipeline.counters().timeline_restarts, 1);
-    // The second pass starts afresh (the origin kept is the same first position).
+    assert_eq!(solutions.len(), 2 * expected.len());
+    // The second pass starts with a fresh secondary filter but keeps the primary filters'
+    // estimates (the same sensors): its first solution carries the first pass's last
+    // calibration.
+    let (first_end, second_start) = (expected.last().unwrap(), &solutions[expected.len()]);
+    assert_eq!(first_end.offset_v, second_start.offset_v);
+    // Without primary filters (the joint mode) it is the first pass again, bit for bit (the
+    // origin kept is the same first position).
+    let joint_text = std::fs::read_to_string(&config).unwrap().replacen(
+        "mode = \"fixed\"",
+        "mode = \"joint\"",
+        1,
+    );
+    let joint = config.with_file_name("joint.toml");
+    std::fs::write(&joint, joint_text).unwrap();
+    let (expected, _) = run(&joint, &inputs);
+    let (solutions, _) = run(&joint, &twice);
     assert_eq!(
         text(&solutions[expected.len()..]),
         text(&expected),

@@ -301,3 +301,110 @@ pub fn side_by_side(modes: &[FilterMode], runs: &[Vec<ModeRun>]) -> String {
     }
     out
 }
+
+/// Writes the benchmark's plots of one drive's runs into `dir`: `trajectory.svg` (every mode
+/// against the truth), `position-error.svg` (horizontal error over time, outages shaded) and
+/// `channels-MODE.svg` per mode (each channel's offset and sensitivity estimate with its ±2σ
+/// band against the truth, in °/s or mg and percent of the nominal sensitivity).
+pub fn write_plots(
+    dir: &std::path::Path,
+    runs: &[&ModeRun],
+    outages: &[(f64, f64)],
+) -> anyhow::Result<Vec<std::path::PathBuf>> {
+    use crate::plot::{Figure, Line, Panel};
+    std::fs::create_dir_all(dir)?;
+    let mut written = Vec::new();
+    let mut trajectory = Panel::trajectory("Trajectory", "east, m", "north, m");
+    if let Some(first) = runs.first() {
+        let truth: Vec<(f64, f64)> = first.trajectory.iter().map(|(_, t)| (t[1], t[0])).collect();
+        trajectory = trajectory.line(Line::truth("truth", truth));
+    }
+    let mut error = Panel::new(
+        "Horizontal position error (GNSS outages shaded)",
+        "time, s",
+        "horizontal error, m",
+    )
+    .shade("GNSS outage", outages);
+    for run in runs {
+        let estimate: Vec<(f64, f64)> = run.trajectory.iter().map(|(e, _)| (e[1], e[0])).collect();
+        trajectory = trajectory.line(Line::new(run.mode.name(), estimate));
+        let points: Vec<(f64, f64)> = run
+            .errors
+            .iter()
+            .step_by(run.errors.len().div_ceil(4000).max(1))
+            .map(|e| (e.time_s, e.pos_ned_m.x.hypot(e.pos_ned_m.y)))
+            .collect();
+        error = error.line(Line::new(run.mode.name(), points));
+    }
+    let path = dir.join("trajectory.svg");
+    Figure::new("Trajectory against the truth")
+        .panel(trajectory)
+        .write_svg(&path)?;
+    written.push(path);
+    let path = dir.join("position-error.svg");
+    Figure::new("Position error")
+        .panel(error)
+        .write_svg(&path)?;
+    written.push(path);
+    for run in runs {
+        let mut figure = Figure::new(format!(
+            "Sensor estimates against the truth, mode {}",
+            run.mode.name()
+        ));
+        for track in &run.channels {
+            let t: Vec<f64> = track.points.iter().map(|p| p.time_s).collect();
+            // Offsets in °/s or mg from the nominal offset; dk in % of k_nom.
+            let (unit, scale) = if track.gyro {
+                ("°/s", 180.0 / std::f64::consts::PI / track.k_nom)
+            } else {
+                ("mg", 1000.0 / 9.806_65 / track.k_nom)
+            };
+            let nominal = track.points.first().map_or(0.0, |p| p.offset.2);
+            let b: Vec<f64> = track
+                .points
+                .iter()
+                .map(|p| (p.offset.0 - nominal) * scale)
+                .collect();
+            let b_sigma: Vec<f64> = track.points.iter().map(|p| p.offset.1 * scale).collect();
+            let b_true: Vec<f64> = track
+                .points
+                .iter()
+                .map(|p| (p.offset.2 - nominal) * scale)
+                .collect();
+            let pct = 100.0 / track.k_nom;
+            let dk: Vec<f64> = track.points.iter().map(|p| p.dk.0 * pct).collect();
+            let dk_sigma: Vec<f64> = track.points.iter().map(|p| p.dk.1 * pct).collect();
+            let dk_true: Vec<f64> = track.points.iter().map(|p| p.dk.2 * pct).collect();
+            figure = figure
+                .panel(
+                    Panel::new(
+                        format!("{}: offset change since the start", track.label),
+                        "time, s",
+                        format!("offset, {unit}"),
+                    )
+                    .estimate("estimate", &t, &b, &b_sigma, 2.0)
+                    .line(Line::truth(
+                        "truth",
+                        t.iter().copied().zip(b_true).collect(),
+                    )),
+                )
+                .panel(
+                    Panel::new(
+                        format!("{}: sensitivity drift", track.label),
+                        "time, s",
+                        "dk, % of nominal",
+                    )
+                    .estimate("estimate", &t, &dk, &dk_sigma, 2.0)
+                    .line(Line::truth(
+                        "truth",
+                        t.iter().copied().zip(dk_true).collect(),
+                    )),
+                );
+        }
+        let name = run.mode.name().replace('+', "-");
+        let path = dir.join(format!("channels-{name}.svg"));
+        figure.write_svg(&path)?;
+        written.push(path);
+    }
+    Ok(written)
+}

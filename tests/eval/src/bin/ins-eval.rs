@@ -134,6 +134,11 @@ prior and whether the filter calls dk observable. docs/paper-experiments.md expl
         /// accuracy benchmark's 60 s outages on the urban drive.
         #[arg(long)]
         outage_s: Option<f64>,
+        /// Write plots of the first seed's drive here (SVG): trajectory, position error with
+        /// the outages shaded, each channel's offset and sensitivity estimate ±2σ against
+        /// the truth per mode.
+        #[arg(long)]
+        plots: Option<PathBuf>,
     },
 }
 
@@ -173,9 +178,10 @@ fn main() -> ExitCode {
             errors_csv,
             mode,
             outage_s,
+            plots,
         } => run_sim(
             &scenario,
-            outage_s,
+            (outage_s, plots.as_deref()),
             config.as_deref(),
             duration,
             (seed, seeds),
@@ -352,7 +358,7 @@ fn parse_mode(text: &str) -> Result<FilterMode, String> {
 
 fn run_sim(
     scenario: &str,
-    outage_s: Option<f64>,
+    (outage_s, plots): (Option<f64>, Option<&std::path::Path>),
     config: Option<&std::path::Path>,
     duration: Option<f64>,
     (seed, seeds): (u64, u64),
@@ -405,6 +411,7 @@ fn run_sim(
         let drive = simulate(&spec)?;
         // No GNSS indoors: the lab knows where its track is and which way it points.
         let indoor = scenario.indoor.then_some(&scenario);
+        let first = runs.first().map_or(0, Vec::len);
         for (i, &mode) in modes.iter().enumerate() {
             let run = ins_eval::modes::run_mode(&config, mode, &drive, indoor)?;
             if let (Some(path), true, 0) = (errors_csv, s == seed, i) {
@@ -418,6 +425,13 @@ fn run_sim(
             bar.inc(1);
             if let Some(slot) = runs.get_mut(i) {
                 slot.push(run);
+            }
+        }
+        if let (Some(dir), true) = (plots, s == seed) {
+            let these: Vec<&ins_eval::modes::ModeRun> =
+                runs.iter().filter_map(|r| r.get(first)).collect();
+            for path in ins_eval::modes::write_plots(dir, &these, &drive.outages)? {
+                bar.suspend(|| println!("wrote {}", path.display()));
             }
         }
     }
