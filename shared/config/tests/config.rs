@@ -144,6 +144,7 @@ fn examples_round_trip_through_toml() {
 fn defaults_fill_absent_tables() {
     let text = edit(&paper_text(), "[filter]\nmode = \"offset+sensitivity\"", "");
     let text = edit(&text, "gnss_position_correlation_time_s = 60.0", "");
+    let text = edit(&text, "gnss_velocity_sigma_mps = 0.1", "");
     let text = edit(&text, "[iceoryx2]\nprefix = \"ins_\"", "");
     let config = Config::from_toml_str(&text).unwrap();
     assert_eq!(config.filter(), &ins_config::FilterConfig::default());

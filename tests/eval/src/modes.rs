@@ -336,6 +336,26 @@ pub fn write_plots(
             .collect();
         error = error.line(Line::new(run.mode.name(), points));
     }
+    // A diverging mode would flatten the others to a line: the y axis goes to the largest
+    // 99th percentile of the modes (a diverged one runs off the top).
+    let top = runs
+        .iter()
+        .map(|r| {
+            let mut e: Vec<f64> = r
+                .errors
+                .iter()
+                .map(|e| e.pos_ned_m.x.hypot(e.pos_ned_m.y))
+                .collect();
+            e.sort_by(f64::total_cmp);
+            e.get(e.len() * 99 / 100).copied().unwrap_or(0.0)
+        })
+        .fold(
+            f64::NAN,
+            |a: f64, b| if a.is_nan() || b < a { b } else { a },
+        );
+    if top.is_finite() && top > 0.0 {
+        error = error.y_range(0.0, 2.0 * top);
+    }
     let path = dir.join("trajectory.svg");
     Figure::new("Trajectory against the truth")
         .panel(trajectory)
