@@ -1281,8 +1281,20 @@ impl Navigator {
             self.config.constraint_lateral_sigma_mps.powi(2),
             self.config.constraint_vertical_sigma_mps.powi(2),
         ));
+        self.fuse_constraint(nav, &z, &h, &r);
+    }
+
+    /// Fuses a land-vehicle constraint (not gated: a state that has drifted far from it is
+    /// what it is for) and counts it.
+    fn fuse_constraint<const M: usize>(
+        &mut self,
+        nav: NavState,
+        z: &SVector<f64, M>,
+        h: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+    ) {
         let mut nav_mut = nav;
-        match self.filter.update(&mut nav_mut, &z, &h, &r, f64::INFINITY) {
+        match self.filter.update(&mut nav_mut, z, h, r, f64::INFINITY) {
             UpdateOutcome::Accepted { .. } => {
                 self.counters.constraint_updates += 1;
                 self.apply(nav_mut);
@@ -1323,15 +1335,7 @@ impl Navigator {
         }
         let z = SVector::<f64, 1>::new(roll);
         let r = SMatrix::<f64, 1, 1>::new(self.config.reduced_set_roll_sigma_rad.powi(2));
-        let mut nav_mut = nav;
-        // Not gated, as the velocity constraint: a roll that has drifted far is what it is for.
-        match self.filter.update(&mut nav_mut, &z, &h, &r, f64::INFINITY) {
-            UpdateOutcome::Accepted { .. } => {
-                self.counters.constraint_updates += 1;
-                self.apply(nav_mut);
-            }
-            _ => self.counters.singular_updates += 1,
-        }
+        self.fuse_constraint(nav, &z, &h, &r);
     }
 
     /// At rest: zero velocity, and the gyros read only the Earth's rate (so what is left is
