@@ -2,6 +2,7 @@
 //! crates' own `tests/`).
 
 pub mod alloc;
+pub mod chain;
 pub mod hostile;
 
 pub mod pty;
