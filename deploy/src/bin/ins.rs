@@ -47,10 +47,11 @@ enum Command {
         #[arg(long, default_value = "urban")]
         scenario: String,
         /// Simulated seconds.
-        #[arg(long, default_value_t = 300.0)]
+        #[arg(long, default_value_t = 240.0)]
         duration: f64,
-        /// Pace: a factor of real time, or `max`.
-        #[arg(long, default_value = "5")]
+        /// Pace: a factor of real time, or `max`. Up to about 4 the estimator keeps up with
+        /// the pace of the fixes; at 10 it currently does not align (see docs/deploy.md).
+        #[arg(long, default_value = "2")]
         speed: String,
         /// What the primary filters estimate, written into the configuration's `[filter] mode`:
         /// fixed, offset, offset+sensitivity (the paper), joint (default: the configuration's).
