@@ -89,11 +89,12 @@ fn the_dsp_port_unplugged_and_plugged_back() {
     });
 
     // Unplugged: the device goes away (hang-up), its name with it.
-    let mark = consumer.seen.lock().unwrap().poses.len();
     drop(m1);
     drop(s1);
+    // The newest pose says stale: once the feed of the first part stops, no sample comes for
+    // 250 ms, so the transition may come before the unplug as well as after it.
     consumer.wait_until("the pose stale while unplugged", |s| {
-        s.poses[mark..].iter().any(is_stale)
+        s.poses.last().is_some_and(is_stale)
     });
     // Plugged back: a new device under the same name.
     let (mut m2, _s2, p2) = pty_pair().unwrap();
