@@ -47,8 +47,6 @@ const SNAPSHOT_INTERVAL_S: f64 = 0.005;
 const PENDING_FIXES: usize = 32;
 /// Interval of standstill references, s (successive windows are independent).
 const STANDSTILL_WINDOW_S: f64 = 1.0;
-/// Length of the fixed mode's one offset calibration at standstill, s.
-const FIXED_CALIBRATION_S: f64 = 2.0;
 /// A fix interval outside this range gives no reference, s.
 const FIX_INTERVAL_S: (f64, f64) = (0.05, 2.5);
 /// Below this GNSS speed the course gives no turn rate, m/s.
@@ -539,13 +537,10 @@ impl Cascade {
     }
 
     fn standstill(&mut self, solution: &Solution) {
-        let window_s = if self.mode == CascadeMode::Fixed {
-            FIXED_CALIBRATION_S
-        } else {
-            STANDSTILL_WINDOW_S
-        };
+        // One detector window: the first standstill seen comes a window after the start, and a
+        // longer window would reach back before the first sample.
         let end_s = solution.time_s;
-        let reference = standstill_reference(solution, end_s - window_s, end_s);
+        let reference = standstill_reference(solution, end_s - STANDSTILL_WINDOW_S, end_s);
         if self.mode == CascadeMode::Fixed {
             if !self.fixed_calibrated && self.calibrate_offsets(&reference) {
                 self.fixed_calibrated = true;
