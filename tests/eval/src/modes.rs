@@ -336,25 +336,29 @@ pub fn write_plots(
             .collect();
         error = error.line(Line::new(run.mode.name(), points));
     }
-    // A diverging mode would flatten the others to a line: the y axis goes to the largest
-    // 99th percentile of the modes (a diverged one runs off the top).
-    let top = runs
+    // A diverging mode would flatten the others to a line: the y axis goes a little above the
+    // largest error of the modes whose largest is within ten times the best one's (a diverged
+    // mode runs off the top).
+    let mut largest: Vec<f64> = runs
         .iter()
         .map(|r| {
-            let mut e: Vec<f64> = r
-                .errors
+            r.errors
                 .iter()
                 .map(|e| e.pos_ned_m.x.hypot(e.pos_ned_m.y))
-                .collect();
-            e.sort_by(f64::total_cmp);
-            e.get(e.len() * 99 / 100).copied().unwrap_or(0.0)
+                .fold(0.0, f64::max)
         })
-        .fold(
-            f64::NAN,
-            |a: f64, b| if a.is_nan() || b < a { b } else { a },
-        );
-    if top.is_finite() && top > 0.0 {
-        error = error.y_range(0.0, 2.0 * top);
+        .filter(|v| v.is_finite())
+        .collect();
+    largest.sort_by(f64::total_cmp);
+    if let Some(&best) = largest.first() {
+        let top = largest
+            .iter()
+            .copied()
+            .filter(|v| *v <= 10.0 * best)
+            .fold(best, f64::max);
+        if top > 0.0 {
+            error = error.y_range(0.0, 1.2 * top);
+        }
     }
     let path = dir.join("trajectory.svg");
     Figure::new("Trajectory against the truth")
