@@ -231,3 +231,90 @@ impl<W: Write> TruthCsv<W> {
         writeln!(self.out)
     }
 }
+
+/// A live port's writer that waits for a slow reader instead of failing: a pseudo-terminal
+/// (or a serial driver) whose reader falls behind, on a loaded host, fills its buffer and a
+/// write then times out; the stream waits (retrying every millisecond) and fails only after
+/// [`PatientWriter::GIVE_UP`] without any progress.
+#[derive(Debug)]
+pub struct PatientWriter<W>(pub W);
+
+impl<W> PatientWriter<W> {
+    /// Longest wait without progress before a write fails.
+    pub const GIVE_UP: std::time::Duration = std::time::Duration::from_secs(60);
+
+    fn retry<T>(mut op: impl FnMut() -> io::Result<T>) -> io::Result<T> {
+        let start = std::time::Instant::now();
+        loop {
+            match op() {
+                Err(e)
+                    if matches!(
+                        e.kind(),
+                        io::ErrorKind::TimedOut
+                            | io::ErrorKind::WouldBlock
+                            | io::ErrorKind::Interrupted
+                    ) && start.elapsed() < Self::GIVE_UP =>
+                {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+                other => return other,
+            }
+        }
+    }
+}
+
+impl<W: Write> Write for PatientWriter<W> {
+    fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+        let inner = &mut self.0;
+        Self::retry(|| inner.write(buf))
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        let inner = &mut self.0;
+        Self::retry(|| inner.flush())
+    }
+}
+
+#[cfg(test)]
+mod patient_tests {
+    use super::*;
+
+    /// Times out twice, then takes everything.
+    struct Slow(u32, Vec<u8>);
+
+    impl Write for Slow {
+        fn write(&mut self, buf: &[u8]) -> io::Result<usize> {
+            if self.0 > 0 {
+                self.0 -= 1;
+                return Err(io::Error::new(io::ErrorKind::TimedOut, "full"));
+            }
+            self.1.extend_from_slice(buf);
+            Ok(buf.len())
+        }
+        fn flush(&mut self) -> io::Result<()> {
+            Ok(())
+        }
+    }
+
+    #[test]
+    fn a_full_line_is_waited_for() {
+        let mut w = PatientWriter(Slow(2, Vec::new()));
+        w.write_all(b"frame").unwrap();
+        assert_eq!(w.0.1, b"frame");
+    }
+
+    #[test]
+    fn other_errors_are_not_retried() {
+        struct Broken;
+        impl Write for Broken {
+            fn write(&mut self, _: &[u8]) -> io::Result<usize> {
+                Err(io::Error::new(io::ErrorKind::BrokenPipe, "gone"))
+            }
+            fn flush(&mut self) -> io::Result<()> {
+                Ok(())
+            }
+        }
+        let e = PatientWriter(Broken).write_all(b"x").unwrap_err();
+        assert_eq!(e.kind(), io::ErrorKind::BrokenPipe);
+    }
+}

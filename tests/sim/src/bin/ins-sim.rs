@@ -12,7 +12,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use ins_sim::engine::{RunSpec, Simulation};
 use ins_sim::faults::DspFaultPlan;
 use ins_sim::gnss::{GnssParams, NmeaFaultPlan};
-use ins_sim::output::{Emission, Outputs};
+use ins_sim::output::{Emission, Outputs, PatientWriter};
 use ins_sim::scenario::Scenario;
 
 /// The paper's installation, used when no `--config` is given.
@@ -196,8 +196,8 @@ fn run() -> Result<()> {
         println!("DSP board:     {dsp_path}");
         println!("GNSS receiver: {gnss_path}");
         io::stdout().flush()?;
-        outputs.dsp_port = Some(Box::new(dsp));
-        outputs.gnss_port = Some(Box::new(gnss_line));
+        outputs.dsp_port = Some(Box::new(PatientWriter(dsp)));
+        outputs.gnss_port = Some(Box::new(PatientWriter(gnss_line)));
         _slaves.push(dsp_slave);
         _slaves.push(gnss_slave);
     }
@@ -367,5 +367,5 @@ fn open_port(path: &str, baud: u32) -> Result<Box<dyn Write + Send>> {
         .timeout(Duration::from_secs(1))
         .open()
         .with_context(|| format!("cannot open the serial port {path} at {baud} baud"))?;
-    Ok(Box::new(port))
+    Ok(Box::new(PatientWriter(port)))
 }
