@@ -162,6 +162,26 @@ struct FixVelocity {
     has_down: bool,
 }
 
+impl FixVelocity {
+    /// Course over ground, rad.
+    fn course_rad(&self) -> f64 {
+        self.vel_ned_mps.y.atan2(self.vel_ned_mps.x)
+    }
+
+    /// Horizontal speed, m/s.
+    fn speed_mps(&self) -> f64 {
+        self.vel_ned_mps.xy().norm()
+    }
+
+    /// Variance of the course from the velocity's north and east sigmas, rad²
+    /// (`∂c/∂v_N = −v_E/s²`, `∂c/∂v_E = v_N/s²`).
+    fn course_var_rad2(&self) -> f64 {
+        let (v, s) = (self.vel_ned_mps, self.sigma_ned_mps);
+        let speed2 = v.xy().norm_squared();
+        (s.x * s.x * v.y * v.y + s.y * s.y * v.x * v.x) / (speed2 * speed2)
+    }
+}
+
 /// A reference for one window: the mean rate and force the channels should have read, with
 /// the covariances of both (body frame).
 #[derive(Debug, Clone, Copy)]
@@ -503,25 +523,17 @@ impl Cascade {
     /// Extends the turn-rate window by the interval `previous`..`fix` and fuses it once it is
     /// [`RATE_WINDOW_S`] long; a fix too slow for a course ends the window unused.
     fn turn_rate(&mut self, previous: &FixVelocity, fix: &FixVelocity, solution: &Solution) {
-        let course = |f: &FixVelocity| f.vel_ned_mps.y.atan2(f.vel_ned_mps.x);
-        let speed = |f: &FixVelocity| f.vel_ned_mps.xy().norm();
-        if speed(previous) < MIN_COURSE_SPEED_MPS || speed(fix) < MIN_COURSE_SPEED_MPS {
+        if previous.speed_mps() < MIN_COURSE_SPEED_MPS || fix.speed_mps() < MIN_COURSE_SPEED_MPS {
             self.rate_window = None;
             return;
         }
-        let mut window = self.rate_window.unwrap_or_else(|| {
-            let v = previous.vel_ned_mps;
-            let s = previous.sigma_ned_mps;
-            let speed2 = v.xy().norm_squared();
-            RateWindow {
-                start_s: previous.time_s,
-                start_course_var: (s.x * s.x * v.y * v.y + s.y * s.y * v.x * v.x)
-                    / (speed2 * speed2),
-                last_course_rad: course(previous),
-                turned_rad: 0.0,
-            }
+        let mut window = self.rate_window.unwrap_or(RateWindow {
+            start_s: previous.time_s,
+            start_course_var: previous.course_var_rad2(),
+            last_course_rad: previous.course_rad(),
+            turned_rad: 0.0,
         });
-        let c = course(fix);
+        let c = fix.course_rad();
         window.turned_rad += wrap_pi(c - window.last_course_rad);
         window.last_course_rad = c;
         if fix.time_s - window.start_s < RATE_WINDOW_S {
@@ -670,24 +682,15 @@ impl Cascade {
             accel_var.z = ROAD_VERTICAL_ACCEL_SIGMA_MPS2 * ROAD_VERTICAL_ACCEL_SIGMA_MPS2;
         }
         let v_mid = (va + vb) * 0.5;
-        let (speed_a, speed_b) = (va.xy().norm(), vb.xy().norm());
         // Heading from the course (the vehicle's forward axis; the mounting turns it into the
         // body's), roll and pitch from the secondary filter.
         let nav_from_vehicle =
             nav.q_nav_from_body * UnitQuaternion::from(self.vehicle_from_body.inverse());
         let (roll, pitch, yaw_filter) = nav_from_vehicle.euler_angles();
-        let moving = speed_a >= MIN_COURSE_SPEED_MPS && speed_b >= MIN_COURSE_SPEED_MPS;
-        let course = |v: &Vector3<f64>| v.y.atan2(v.x);
-        let course_var = |v: &Vector3<f64>, s: &Vector3<f64>| {
-            let speed2 = v.xy().norm_squared();
-            (s.x * s.x * v.y * v.y + s.y * s.y * v.x * v.x) / (speed2 * speed2)
-        };
+        let moving = a.speed_mps() >= MIN_COURSE_SPEED_MPS && b.speed_mps() >= MIN_COURSE_SPEED_MPS;
         let (yaw, yaw_var, mut yaw_rate, mut yaw_rate_var) = if moving {
-            let (ca, cb) = (course(&va), course(&vb));
-            let (var_a, var_b) = (
-                course_var(&va, &a.sigma_ned_mps),
-                course_var(&vb, &b.sigma_ned_mps),
-            );
+            let (ca, cb) = (a.course_rad(), b.course_rad());
+            let (var_a, var_b) = (a.course_var_rad2(), b.course_var_rad2());
             let rate = wrap_pi(cb - ca) / dt;
             let mid = wrap_pi(ca + 0.5 * wrap_pi(cb - ca));
             (
@@ -708,9 +711,8 @@ impl Cascade {
         let mut tilt_rate_var = ROAD_TILT_RATE_SIGMA_RADPS * ROAD_TILT_RATE_SIGMA_RADPS;
         if let Some(w) = window {
             let span = b.time_s - w.start_s;
-            let end_var = course_var(&vb, &b.sigma_ned_mps);
             yaw_rate = w.turned_rad / span;
-            yaw_rate_var = (w.start_course_var + end_var) / (span * span)
+            yaw_rate_var = (w.start_course_var + b.course_var_rad2()) / (span * span)
                 + 2.0 * SLIP_ANGLE_SIGMA_RAD * SLIP_ANGLE_SIGMA_RAD / (span * span);
             tilt_rate_var /= span.max(1.0);
         }

@@ -17,7 +17,6 @@ use nalgebra::Vector3;
 use thiserror::Error;
 
 use crate::navigator::{GnssPosition, GnssSample, GnssVelocity};
-use crate::setup::nominal_rates;
 
 /// Largest board time accepted, µs: 2⁵³, up to which every microsecond is exact in the
 /// navigator's f64 seconds (285 years after a board reset; anything beyond is corrupt).
@@ -123,7 +122,16 @@ impl SampleCheck {
         }
         let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
         let volts = raw.volts.get(..n).ok_or(RawReject::ChannelUnusable)?;
-        nominal_rates(&self.channels, volts).ok_or(RawReject::ChannelUnusable)?;
+        // Every gyro and accelerometer channel present and finite (the primary filters turn
+        // them into rates and force; nothing else is needed of the others).
+        let usable = self
+            .channels
+            .iter()
+            .filter(|c| matches!(c.role, ChannelRole::Gyro(_) | ChannelRole::Accelerometer(_)))
+            .all(|c| volts.get(c.index).is_some_and(|u| u.is_finite()));
+        if !usable {
+            return Err(RawReject::ChannelUnusable);
+        }
         let saturated_mask = self
             .saturation_bit
             .iter()
@@ -222,6 +230,7 @@ mod tests {
 
     /// A checked sample's time and its nominal rates and force.
     fn convert(c: &SampleCheck, r: &RawImuSample) -> Result<(f64, ImuData), RawReject> {
+        use crate::setup::nominal_rates;
         let (time_s, _) = c.check(r)?;
         let n = usize::from(r.channel_count);
         Ok((time_s, nominal_rates(&c.channels, &r.volts[..n]).unwrap()))

@@ -143,7 +143,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         start_from_state_file(path, &mut channels);
     }
     let mut pipeline = EstimatorPipeline::with_channels(&config, mode, &channels)?;
-    let saver = state_file.map(StateSaver::start);
+    let mut saver = state_file.map(StateSaver::start);
     let ipc = config.iceoryx2();
     let iox_config = iceoryx2_config(ipc, options.iceoryx2_prefix.as_deref())?;
     let node = create_node(&iox_config, "ins-estimator")?;
@@ -207,7 +207,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
                 }
                 ins_ipc::sd_notify::notify_watchdog();
                 state.on_tick(&pipeline, &mut health_out);
-                if let Some(saver) = &saver {
+                if let Some(saver) = &mut saver {
                     saver.offer(&pipeline, false);
                 }
             }
@@ -215,7 +215,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         });
         result.map_err(|e| anyhow::anyhow!("waiting: {e:?}"))?;
     }
-    if let Some(saver) = saver {
+    if let Some(mut saver) = saver {
         saver.offer(&pipeline, true);
         saver.finish();
     }
@@ -265,7 +265,7 @@ struct StateSaver {
     path: std::path::PathBuf,
     sender: std::sync::mpsc::SyncSender<SavedEstimates>,
     thread: std::thread::JoinHandle<()>,
-    next: std::cell::Cell<std::time::Instant>,
+    next: std::time::Instant,
 }
 
 impl StateSaver {
@@ -283,20 +283,17 @@ impl StateSaver {
             path,
             sender,
             thread,
-            next: std::cell::Cell::new(
-                std::time::Instant::now() + Duration::from_secs(STATE_SAVE_INTERVAL_S),
-            ),
+            next: std::time::Instant::now() + Duration::from_secs(STATE_SAVE_INTERVAL_S),
         }
     }
 
     /// Offers the current estimates when due (or `now`); only in the cascade's modes and once
     /// the filter has a solution.
-    fn offer(&self, pipeline: &EstimatorPipeline, now: bool) {
-        if !now && std::time::Instant::now() < self.next.get() {
+    fn offer(&mut self, pipeline: &EstimatorPipeline, now: bool) {
+        if !now && std::time::Instant::now() < self.next {
             return;
         }
-        self.next
-            .set(std::time::Instant::now() + Duration::from_secs(STATE_SAVE_INTERVAL_S));
+        self.next = std::time::Instant::now() + Duration::from_secs(STATE_SAVE_INTERVAL_S);
         let estimator = pipeline.estimator();
         if estimator.mode() == ins_config::FilterMode::Joint
             || estimator.navigator().delayed_solution().is_none()

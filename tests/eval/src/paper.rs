@@ -885,18 +885,9 @@ fn observability_panel(run: &ChannelRun, dk_sigma0: f64) -> Panel {
     .height_px(240)
 }
 
-fn gyro_figure(
-    experiment: Experiment,
-    run: &ChannelRun,
-    dk_sigma0: f64,
-    options: &PaperOptions,
-) -> Figure {
-    let signal = if experiment == Experiment::GyroConstantRate {
-        Panel::new(
-            "Yaw gyro on the bench at 50 °/s: raw (nominal calibration) and corrected (cf. fig. 4.5)",
-            "time, s",
-            "angular rate, °/s",
-        )
+/// The raw (nominal calibration) and corrected signal of a run against its truth, over time.
+fn raw_corrected_truth(run: &ChannelRun, title: &str, y_label: &str) -> Panel {
+    Panel::new(title, "time, s", y_label)
         .line(Line::from_xy("raw", &run.t_s, &run.display(&run.raw_si)))
         .line(Line::from_xy(
             "corrected (primary filter)",
@@ -907,6 +898,20 @@ fn gyro_figure(
             "truth",
             pairs(&run.t_s, &run.display(&run.input_si)),
         ))
+}
+
+fn gyro_figure(
+    experiment: Experiment,
+    run: &ChannelRun,
+    dk_sigma0: f64,
+    options: &PaperOptions,
+) -> Figure {
+    let signal = if experiment == Experiment::GyroConstantRate {
+        raw_corrected_truth(
+            run,
+            "Yaw gyro on the bench at 50 °/s: raw (nominal calibration) and corrected (cf. fig. 4.5)",
+            "angular rate, °/s",
+        )
     } else {
         let err = |v: &[f64]| -> Vec<f64> {
             run.display(v)
@@ -958,21 +963,11 @@ fn accelerometer_figure(run: &ChannelRun, dk_sigma0: f64, options: &PaperOptions
         .map(|((b, dk), x)| 1e3 * (b + dk * x - run.offset_nominal_v))
         .collect();
     let rate_scale = 1e6;
-    let signal = Panel::new(
+    let signal = raw_corrected_truth(
+        run,
         "ADXL05 standing vertical (1 g): raw (nominal calibration) and corrected (cf. fig. 4.6)",
-        "time, s",
         "acceleration, g",
-    )
-    .line(Line::from_xy("raw", &run.t_s, &run.display(&run.raw_si)))
-    .line(Line::from_xy(
-        "corrected (primary filter)",
-        &run.t_s,
-        &run.display(&run.corrected_si),
-    ))
-    .line(Line::truth(
-        "truth",
-        pairs(&run.t_s, &run.display(&run.input_si)),
-    ));
+    );
     let offset = offset_panel(
         run,
         "Offset b (random ramp): estimate ±2σ against the truth",
