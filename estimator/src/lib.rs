@@ -20,5 +20,6 @@ pub mod pipeline;
 pub mod primary;
 pub mod process;
 pub mod setup;
+pub mod standstill;
 pub mod state_file;
 pub mod strapdown;

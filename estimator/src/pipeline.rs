@@ -560,6 +560,9 @@ fn sum_counters(a: &NavigatorCounters, b: &NavigatorCounters) -> NavigatorCounte
         invalid_samples: a.invalid_samples + b.invalid_samples,
         saturated_samples: a.saturated_samples + b.saturated_samples,
         queue_overflows: a.queue_overflows + b.queue_overflows,
+        gnss_recoveries: a.gnss_recoveries + b.gnss_recoveries,
+        realignments: a.realignments + b.realignments,
+        covariance_inflations: a.covariance_inflations + b.covariance_inflations,
     }
 }
 

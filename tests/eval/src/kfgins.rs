@@ -22,8 +22,11 @@ use serde::{Deserialize, Serialize};
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct KfginsConfig {
-    /// IMU error figures.
+    /// IMU error figures: the in-run noise and instability (KF-GINS's `imunoise`).
     pub imu: ImuFigures,
+    /// The sensor errors' uncertainty at turn-on (KF-GINS's `initstd`): how far this unit's
+    /// biases and scale factors may be from zero before the filter has learnt them.
+    pub initial_std: InitialStd,
     /// Antenna position in the IMU's body frame (FRD), m.
     pub lever_arm_body_m: [f64; 3],
     /// Rotation of the IMU in the vehicle: roll, pitch, yaw of the body frame relative to the
@@ -55,6 +58,37 @@ pub struct ImuFigures {
     pub correlation_time_h: f64,
 }
 
+/// Uncertainty of the sensor errors at turn-on, named and scaled as KF-GINS's `initstd`.
+///
+/// Apart from the in-run instability ([`ImuFigures`]): a consumer MEMS gyro that drifts 15 °/h
+/// in a run may start anywhere within a degree per second of zero. The defaults cover the worst
+/// common consumer part (turn-on gyro biases up to 1 °/s and accelerometer biases up to 50 mg
+/// at 2σ, scale factors a few per cent): a prior too small is the commonest mistake, and the
+/// filter cannot learn what its prior excludes.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct InitialStd {
+    /// Gyro bias, deg/h.
+    pub gyro_bias_deg_per_h: f64,
+    /// Accelerometer bias, mGal (1 mGal = 1e-5 m/s²).
+    pub accel_bias_mgal: f64,
+    /// Gyro scale factor, ppm.
+    pub gyro_scale_ppm: f64,
+    /// Accelerometer scale factor, ppm.
+    pub accel_scale_ppm: f64,
+}
+
+impl Default for InitialStd {
+    fn default() -> Self {
+        Self {
+            gyro_bias_deg_per_h: 1800.0,
+            accel_bias_mgal: 25_000.0,
+            gyro_scale_ppm: 10_000.0,
+            accel_scale_ppm: 10_000.0,
+        }
+    }
+}
+
 impl Default for ImuFigures {
     fn default() -> Self {
         Self {
@@ -73,6 +107,7 @@ impl Default for KfginsConfig {
     fn default() -> Self {
         Self {
             imu: ImuFigures::default(),
+            initial_std: InitialStd::default(),
             lever_arm_body_m: [0.0; 3],
             mounting_rpy_deg: [0.0; 3],
             vehicle_constraint: true,
@@ -106,6 +141,22 @@ impl KfginsConfig {
             ("imu.accel_bias_std_mgal", i.accel_bias_std_mgal),
             ("imu.gyro_scale_std_ppm", i.gyro_scale_std_ppm),
             ("imu.accel_scale_std_ppm", i.accel_scale_std_ppm),
+            (
+                "initial_std.gyro_bias_deg_per_h",
+                self.initial_std.gyro_bias_deg_per_h,
+            ),
+            (
+                "initial_std.accel_bias_mgal",
+                self.initial_std.accel_bias_mgal,
+            ),
+            (
+                "initial_std.gyro_scale_ppm",
+                self.initial_std.gyro_scale_ppm,
+            ),
+            (
+                "initial_std.accel_scale_ppm",
+                self.initial_std.accel_scale_ppm,
+            ),
         ];
         for (key, value) in non_negative {
             if !(value.is_finite() && value >= 0.0) {
@@ -153,7 +204,10 @@ impl KfginsConfig {
         nav.noise.accel_bias = process(accel_bias);
         nav.noise.gyro_scale = process(gyro_scale);
         nav.noise.accel_scale = process(accel_scale);
-        nav.initial_sensor_sigma = [gyro_bias, accel_bias, gyro_scale, accel_scale];
+        // A Gauss–Markov error is never known better than its steady sigma.
+        let initial = self.initial_sensor_sigma();
+        let in_run = [gyro_bias, accel_bias, gyro_scale, accel_scale];
+        nav.initial_sensor_sigma = std::array::from_fn(|k| initial[k].max(in_run[k]));
         nav.lever_arm_body_m = Vector3::from(self.lever_arm_body_m);
         let [r, p, y] = self.mounting_rpy_deg.map(|a| a * deg);
         // The configuration gives the body's attitude in the vehicle frame: C_b^v.
@@ -167,7 +221,24 @@ impl KfginsConfig {
 }
 
 impl KfginsConfig {
-    fn figures(&self, white: f64, bias: f64, scale: f64) -> PhysicalFigures {
+    /// The turn-on sigmas in SI: gyro bias rad/s, accelerometer bias m/s², scale factors.
+    fn initial_sensor_sigma(&self) -> [f64; 4] {
+        let deg = std::f64::consts::PI / 180.0;
+        let s = &self.initial_std;
+        [
+            s.gyro_bias_deg_per_h * deg / 3600.0,
+            s.accel_bias_mgal * 1e-5,
+            s.gyro_scale_ppm * 1e-6,
+            s.accel_scale_ppm * 1e-6,
+        ]
+    }
+
+    fn figures(
+        &self,
+        white: f64,
+        (bias, bias_initial): (f64, f64),
+        (scale, scale_initial): (f64, f64),
+    ) -> PhysicalFigures {
         let tau_s = self.imu.correlation_time_h * 3600.0;
         let gm = |sigma: f64| ProcessModel::GaussMarkov {
             sigma,
@@ -177,9 +248,9 @@ impl KfginsConfig {
             // A random walk of density `w` per √s is a white noise whose window mean over T
             // has variance w²/T, the one-sided density √2·w of [`PhysicalFigures`].
             white_noise_per_sqrt_hz: white * std::f64::consts::SQRT_2,
-            offset_sigma: bias,
+            offset_sigma: bias_initial.max(bias),
             offset_model: gm(bias),
-            sensitivity_sigma: scale,
+            sensitivity_sigma: scale_initial.max(scale),
             sensitivity_model: gm(scale),
         }
     }
@@ -188,20 +259,22 @@ impl KfginsConfig {
     pub fn gyro_figures(&self) -> PhysicalFigures {
         let deg = std::f64::consts::PI / 180.0;
         let i = &self.imu;
+        let [bias0, _, scale0, _] = self.initial_sensor_sigma();
         self.figures(
             i.arw_deg_per_sqrt_h * deg / 60.0,
-            i.gyro_bias_std_deg_per_h * deg / 3600.0,
-            i.gyro_scale_std_ppm * 1e-6,
+            (i.gyro_bias_std_deg_per_h * deg / 3600.0, bias0),
+            (i.gyro_scale_std_ppm * 1e-6, scale0),
         )
     }
 
     /// The accelerometers' figures for the primary filters, SI.
     pub fn accel_figures(&self) -> PhysicalFigures {
         let i = &self.imu;
+        let [_, bias0, _, scale0] = self.initial_sensor_sigma();
         self.figures(
             i.vrw_mps_per_sqrt_h / 60.0,
-            i.accel_bias_std_mgal * 1e-5,
-            i.accel_scale_std_ppm * 1e-6,
+            (i.accel_bias_std_mgal * 1e-5, bias0),
+            (i.accel_scale_std_ppm * 1e-6, scale0),
         )
     }
 }

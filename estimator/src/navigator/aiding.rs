@@ -1,0 +1,386 @@
+//! Aiding: GNSS position and velocity at their time of validity, the land-vehicle
+//! constraint, the reduced set's roll levelling, zero-velocity and zero-rate updates at rest,
+//! the odometer.
+
+use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
+
+use super::{
+    GnssPosition, GnssSample, GnssVelocity, MIN_VELOCITY_SIGMA_MPS, Navigator, Phase, wrap_pi,
+};
+use crate::earth;
+use crate::eskf::{self, ATT, GYRO_BIAS, N, POS, UpdateOutcome, VEL};
+use crate::standstill::GroundVelocity;
+use crate::strapdown::NavState;
+
+/// Most fixes the line for the standstill detector's GNSS speed runs through.
+const STANDSTILL_TRACK_FIXES: usize = 6;
+
+impl Navigator {
+    /// Fuses the queued fixes whose time of validity the filter has reached.
+    pub(super) fn fuse_due_gnss(&mut self, time_s: f64) {
+        while let Some(fix) = self.gnss_queue.front().copied() {
+            if fix.time_s > time_s {
+                break;
+            }
+            self.gnss_queue.pop_front();
+            self.fuse_gnss(&fix, time_s);
+        }
+    }
+
+    pub(super) fn fuse_gnss(&mut self, fix: &GnssSample, time_s: f64) {
+        if let Some(p) = fix.position {
+            let sigma = p
+                .sigma_ned_m
+                .map_or(self.config.gnss_position_sigma_m, |s| s.x.max(s.y));
+            self.track
+                .push(fix.time_s, p.lat_rad, p.lon_rad, p.height_m, sigma);
+        }
+        // The ground velocity the standstill detector weighs: the receiver's, or the line
+        // through as many recent positions as there are (at least three).
+        self.ground_velocity = match fix.velocity {
+            Some(v) => Some(GroundVelocity {
+                time_s: fix.time_s,
+                vel_ne_mps: (v.vel_ned_mps.x, v.vel_ned_mps.y),
+                sigma_mps: v
+                    .sigma_ned_mps
+                    .map_or(self.config.gnss_velocity_sigma_mps, |s| s.x.max(s.y)),
+            }),
+            None => (3..=STANDSTILL_TRACK_FIXES)
+                .rev()
+                .find_map(|n| self.track.velocity(n))
+                .filter(|g| g.time_s == fix.time_s),
+        };
+        self.use_gnss(fix, time_s);
+    }
+
+    pub(super) fn use_gnss(&mut self, fix: &GnssSample, time_s: f64) {
+        match self.phase {
+            Phase::Unaligned => {
+                if let Some(p) = fix.position {
+                    self.position = Some(p);
+                }
+                self.align_in_motion(fix, time_s);
+                return;
+            }
+            Phase::AwaitingHeading => {
+                self.try_heading_from_gnss(fix, time_s);
+                // Moving with a placeholder heading held at zero variance, the velocity and
+                // position predictions are wrong in a way the covariance does not know:
+                // updates then would pour the heading error into tilt and biases.
+                if self.phase == Phase::AwaitingHeading && !self.standstill {
+                    return;
+                }
+            }
+            Phase::Navigating => {}
+        }
+        self.filter.flush();
+        let lead_s = time_s - fix.time_s;
+        let mut fused = false;
+        if let Some(position) = fix.position {
+            fused |=
+                self.gnss_position_update(&position, fix.velocity.as_ref(), lead_s, fix.time_s);
+        }
+        if let Some(velocity) = fix.velocity {
+            fused |= self.gnss_velocity_update(&velocity);
+        }
+        if fused {
+            self.last_gnss_fused_s = Some(fix.time_s);
+        }
+    }
+
+    pub(super) fn gnss_position_update(
+        &mut self,
+        position: &GnssPosition,
+        velocity: Option<&GnssVelocity>,
+        lead_s: f64,
+        fix_time_s: f64,
+    ) -> bool {
+        let nav = *self.strapdown.state();
+        let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
+        let lever_ned = c * self.config.lever_arm_body_m;
+        let rm_h = earth::meridian_radius_m(nav.lat_rad) + nav.height_m;
+        let rn_h = earth::transverse_radius_m(nav.lat_rad) + nav.height_m;
+        // Estimated antenna position at the fix's instant minus the measured one, NED, m.
+        let z = Vector3::new(
+            (nav.lat_rad - position.lat_rad) * rm_h,
+            wrap_pi(nav.lon_rad - position.lon_rad) * rn_h * nav.lat_rad.cos(),
+            -(nav.height_m - position.height_m),
+        ) + lever_ned
+            - nav.vel_ned_mps * lead_s;
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, POS).fill_with_identity();
+        h.fixed_view_mut::<3, 3>(0, ATT)
+            .copy_from(&eskf::skew(&lever_ned));
+        let sigma = position
+            .sigma_ned_m
+            .unwrap_or_else(|| Vector3::repeat(self.config.gnss_position_sigma_m));
+        let tau = self.config.gnss_position_correlation_s;
+        let since = self
+            .last_position_fix_s
+            .replace(fix_time_s)
+            .map_or(f64::INFINITY, |t| fix_time_s - t);
+        let inflation = if tau > 0.0 && since > 0.0 {
+            let rho = (-since / tau).exp();
+            (1.0 + rho) / (1.0 - rho)
+        } else {
+            1.0
+        };
+        let r = SMatrix::<f64, 3, 3>::from_diagonal(&(sigma.component_mul(&sigma) * inflation));
+        let mut nav_mut = nav;
+        let outcome = self.filter.update(&mut nav_mut, &z, &h, &r, self.gate_3);
+        let innovation = (fix_time_s, z, sigma.x.max(sigma.y) * inflation.sqrt());
+        match outcome {
+            UpdateOutcome::Accepted { test_ratio } => {
+                self.last_test_ratios.0 = test_ratio;
+                self.counters.gnss_position_accepted += 1;
+                self.gnss_rejected_since_s = None;
+                self.position_confirmed = true;
+                self.apply(nav_mut);
+                self.watch_position_innovation(
+                    test_ratio * self.gate_3,
+                    true,
+                    innovation,
+                    position,
+                    velocity,
+                );
+                true
+            }
+            UpdateOutcome::Rejected { test_ratio } => {
+                self.last_test_ratios.0 = test_ratio;
+                self.counters.gnss_position_rejected += 1;
+                self.gnss_rejected_since_s.get_or_insert(fix_time_s);
+                self.watch_position_innovation(
+                    test_ratio * self.gate_3,
+                    false,
+                    innovation,
+                    position,
+                    velocity,
+                )
+            }
+            UpdateOutcome::Singular => {
+                self.counters.singular_updates += 1;
+                false
+            }
+        }
+    }
+
+    pub(super) fn gnss_velocity_update(&mut self, velocity: &GnssVelocity) -> bool {
+        let nav = *self.strapdown.state();
+        let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
+        // Antenna velocity: v + C_b^n·(ω_ib^b × l) (the ω_in^n × C·l term is below mm/s).
+        let lever_rate = c * self.last_rate.cross(&self.config.lever_arm_body_m);
+        let z3 = nav.vel_ned_mps + lever_rate - velocity.vel_ned_mps;
+        let mut h3 = SMatrix::<f64, 3, N>::zeros();
+        h3.fixed_view_mut::<3, 3>(0, VEL).fill_with_identity();
+        h3.fixed_view_mut::<3, 3>(0, ATT)
+            .copy_from(&eskf::skew(&lever_rate));
+        h3.fixed_view_mut::<3, 3>(0, GYRO_BIAS)
+            .copy_from(&(-c * eskf::skew(&self.config.lever_arm_body_m)));
+        let sigma = velocity
+            .sigma_ned_mps
+            .unwrap_or_else(|| Vector3::repeat(self.config.gnss_velocity_sigma_mps))
+            .map(|s| s.max(MIN_VELOCITY_SIGMA_MPS));
+        let mut nav_mut = nav;
+        let outcome = if velocity.has_down {
+            let r = SMatrix::<f64, 3, 3>::from_diagonal(&sigma.component_mul(&sigma));
+            self.filter.update(&mut nav_mut, &z3, &h3, &r, self.gate_3)
+        } else {
+            let z = z3.fixed_rows::<2>(0).into_owned();
+            let h: SMatrix<f64, 2, N> = h3.fixed_rows::<2>(0).into_owned();
+            let r = SMatrix::<f64, 2, 2>::from_diagonal(&Vector2::new(
+                sigma.x * sigma.x,
+                sigma.y * sigma.y,
+            ));
+            self.filter.update(&mut nav_mut, &z, &h, &r, self.gate_2)
+        };
+        match outcome {
+            UpdateOutcome::Accepted { test_ratio } => {
+                self.last_test_ratios.1 = test_ratio;
+                self.counters.gnss_velocity_accepted += 1;
+                self.apply(nav_mut);
+                true
+            }
+            UpdateOutcome::Rejected { test_ratio } => {
+                self.last_test_ratios.1 = test_ratio;
+                self.counters.gnss_velocity_rejected += 1;
+                false
+            }
+            UpdateOutcome::Singular => {
+                self.counters.singular_updates += 1;
+                false
+            }
+        }
+    }
+
+    /// The velocity in the vehicle frame `v^v = C_v^b·Ĉ_n^b·v̂` and its Jacobians with respect to
+    /// the velocity and attitude errors: `H_v = C_v^b·Ĉ_n^b`, `H_φ = −C_v^b·Ĉ_n^b·[v̂×]`.
+    pub(super) fn vehicle_velocity(
+        &self,
+        nav: &NavState,
+    ) -> (Vector3<f64>, Matrix3<f64>, Matrix3<f64>) {
+        let vehicle_from_nav = self.config.vehicle_from_body.matrix()
+            * nav
+                .q_nav_from_body
+                .to_rotation_matrix()
+                .into_inner()
+                .transpose();
+        (
+            vehicle_from_nav * nav.vel_ned_mps,
+            vehicle_from_nav,
+            -vehicle_from_nav * eskf::skew(&nav.vel_ned_mps),
+        )
+    }
+
+    /// The land-vehicle constraint: no lateral or vertical velocity in the vehicle frame,
+    /// `z = [C_v^b·C_n^b·v̂]_{y,z}`, `H_v = C_v^b·Ĉ_n^b`, `H_φ = −C_v^b·Ĉ_n^b·[v̂×]`.
+    pub(super) fn constraint_update(&mut self) {
+        self.filter.flush();
+        let nav = *self.strapdown.state();
+        let (v_vehicle, h_v, h_phi) = self.vehicle_velocity(&nav);
+        let mut h = SMatrix::<f64, 2, N>::zeros();
+        for (row, axis) in [1, 2].into_iter().enumerate() {
+            for k in 0..3 {
+                h[(row, VEL + k)] = h_v[(axis, k)];
+                h[(row, ATT + k)] = h_phi[(axis, k)];
+            }
+        }
+        let z = Vector2::new(v_vehicle.y, v_vehicle.z);
+        let r = SMatrix::<f64, 2, 2>::from_diagonal(&Vector2::new(
+            self.config.constraint_lateral_sigma_mps.powi(2),
+            self.config.constraint_vertical_sigma_mps.powi(2),
+        ));
+        self.fuse_constraint(nav, &z, &h, &r);
+    }
+
+    /// Fuses a land-vehicle constraint (not gated: a state that has drifted far from it is
+    /// what it is for) and counts it.
+    pub(super) fn fuse_constraint<const M: usize>(
+        &mut self,
+        nav: NavState,
+        z: &SVector<f64, M>,
+        h: &SMatrix<f64, M, N>,
+        r: &SMatrix<f64, M, M>,
+    ) {
+        let mut nav_mut = nav;
+        match self.filter.update(&mut nav_mut, z, h, r, f64::INFINITY) {
+            UpdateOutcome::Accepted { .. } => {
+                self.counters.constraint_updates += 1;
+                self.apply(nav_mut);
+            }
+            _ => self.counters.singular_updates += 1,
+        }
+    }
+
+    /// The reduced set's roll pseudo-measurement: the vehicle's roll is zero with
+    /// [`NavigatorConfig::reduced_set_roll_sigma_rad`]. `H` by central differences of the roll
+    /// of `(I + [δφ×])·Ĉ` (the truth for an error δφ, `Ĉ = (I − [φ×])·C`).
+    pub(super) fn roll_level_update(&mut self) {
+        self.filter.flush();
+        let nav = *self.strapdown.state();
+        let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
+        let body_from_vehicle = self.config.vehicle_from_body.matrix().transpose();
+        let roll_of = |m: &Matrix3<f64>| {
+            let nv = m * body_from_vehicle;
+            nv[(2, 1)].atan2(nv[(2, 2)])
+        };
+        let roll = roll_of(&c);
+        let eps = 1e-6;
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        for k in 0..3 {
+            let mut e = Vector3::zeros();
+            e[k] = eps;
+            let plus = (Matrix3::identity() + e.cross_matrix()) * c;
+            let minus = (Matrix3::identity() - e.cross_matrix()) * c;
+            h[(0, ATT + k)] = -wrap_pi(roll_of(&plus) - roll_of(&minus)) / (2.0 * eps);
+        }
+        let z = SVector::<f64, 1>::new(roll);
+        let r = SMatrix::<f64, 1, 1>::new(self.config.reduced_set_roll_sigma_rad.powi(2));
+        self.fuse_constraint(nav, &z, &h, &r);
+    }
+
+    /// At rest: zero velocity, and the gyros read only the Earth's rate (so what is left is
+    /// their bias).
+    pub(super) fn zero_velocity_update(&mut self) {
+        self.filter.flush();
+        let nav = *self.strapdown.state();
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, VEL).fill_with_identity();
+        let r = SMatrix::<f64, 3, 3>::from_diagonal_element(
+            self.config.zero_velocity_sigma_mps.powi(2),
+        );
+        let mut nav_mut = nav;
+        // Gated: a detector fooled by smooth cruising must not stop the vehicle.
+        match self
+            .filter
+            .update(&mut nav_mut, &nav.vel_ned_mps, &h, &r, self.gate_3)
+        {
+            UpdateOutcome::Accepted { .. } => {
+                self.counters.zero_velocity_updates += 1;
+                self.apply(nav_mut);
+            }
+            UpdateOutcome::Rejected { .. } => {
+                self.counters.zero_velocity_rejected += 1;
+                return;
+            }
+            UpdateOutcome::Singular => {
+                self.counters.singular_updates += 1;
+                return;
+            }
+        }
+        // One zero-rate update per detector window: the window's mean is what is measured,
+        // and updates within one window would count the same samples again.
+        if self.config.noise.gyro_bias == eskf::ErrorProcess::Fixed
+            || self
+                .filter_time_s
+                .is_some_and(|t| t < self.next_zero_rate_s)
+        {
+            return;
+        }
+        self.next_zero_rate_s = self.filter_time_s.unwrap_or(0.0) + self.config.standstill.window_s;
+        let nav = *self.strapdown.state();
+        let earth_body = nav.q_nav_from_body.inverse() * earth::earth_rate_ned_radps(nav.lat_rad);
+        // The mean corrected rate over the window: its residual is the bias still owed.
+        let z = self.detector.rate().mean() - earth_body;
+        let mut h = SMatrix::<f64, 3, N>::zeros();
+        h.fixed_view_mut::<3, 3>(0, GYRO_BIAS).fill_with_identity();
+        let r =
+            SMatrix::<f64, 3, 3>::from_diagonal_element(self.config.zero_rate_sigma_radps.powi(2));
+        let mut nav_mut = nav;
+        let bias_before = self.filter.sensor_errors().gyro_bias_radps;
+        if let UpdateOutcome::Accepted { .. } =
+            self.filter.update(&mut nav_mut, &z, &h, &r, f64::INFINITY)
+        {
+            self.counters.zero_rate_updates += 1;
+            self.zero_rate_seen = true;
+            // The window's mean was taken with the old correction; shift it by what changed.
+            let change = self.filter.sensor_errors().gyro_bias_radps - bias_before;
+            self.detector.shift_mean_rate(&-change);
+            self.apply(nav_mut);
+        }
+    }
+
+    /// A wheel-pulse odometer's speed along the vehicle's forward axis, m/s, at the filter's
+    /// current instant (call between samples; it is applied to the delayed state).
+    pub fn push_odometer_speed(&mut self, speed_mps: f64) {
+        if self.phase != Phase::Navigating || !speed_mps.is_finite() {
+            return;
+        }
+        self.filter.flush();
+        let nav = *self.strapdown.state();
+        let (v_vehicle, h_v, h_phi) = self.vehicle_velocity(&nav);
+        let mut h = SMatrix::<f64, 1, N>::zeros();
+        for k in 0..3 {
+            h[(0, VEL + k)] = h_v[(0, k)];
+            h[(0, ATT + k)] = h_phi[(0, k)];
+        }
+        let z = SVector::<f64, 1>::new(v_vehicle.x - speed_mps);
+        let r = SMatrix::<f64, 1, 1>::new(self.config.odometer_speed_sigma_mps.powi(2));
+        let mut nav_mut = nav;
+        if let UpdateOutcome::Accepted { .. } =
+            self.filter.update(&mut nav_mut, &z, &h, &r, self.gate_1)
+        {
+            self.counters.odometer_updates += 1;
+            self.apply(nav_mut);
+        }
+    }
+}
