@@ -74,10 +74,15 @@ fn the_python_example_reads_poses() {
         .status()
         .is_ok_and(|s| s.success());
     if !has_iceoryx2 {
-        eprintln!(
-            "SKIPPED: the Python example needs iceoryx2's Python package \
-             (`python3 -m pip install iceoryx2==0.10.0`)"
+        let reason = "the Python example needs iceoryx2's Python package \
+                      (`python3 -m pip install iceoryx2==0.10.0`)";
+        // `.ci/run` installs the package and sets this, so that CI cannot pass without the
+        // Python path having run.
+        assert!(
+            std::env::var_os("INS_REQUIRE_PYTHON_ICEORYX2").is_none_or(|v| v != "1"),
+            "INS_REQUIRE_PYTHON_ICEORYX2=1 but {reason}"
         );
+        eprintln!("SKIPPED: {reason}");
         return;
     }
     let prefix = unique_prefix("expy");
