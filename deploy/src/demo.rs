@@ -32,6 +32,22 @@ const SIM_STOP_TIMEOUT: Duration = Duration::from_secs(8);
 const START_TIMEOUT: Duration = Duration::from_secs(60);
 /// After the scenario's end, poses still in flight are taken until none came for this long.
 const TAIL_QUIET: Duration = Duration::from_secs(1);
+/// Longest wait for the simulator to write the recording of a `--speed max` run.
+const RECORDING_TIMEOUT: Duration = Duration::from_secs(600);
+/// Board samples per second of host time that a `--speed max` replay feeds the chain: what the
+/// estimator and the publisher keep up with on a loaded two-core machine, so that no queue
+/// overflows (a live run at `--speed 10` of the 200 Hz configuration is 2 000 a second).
+pub const MAX_REPLAY_SAMPLES_PER_S: f64 = 4_000.0;
+
+/// The replay factor for `--speed max`: [`MAX_REPLAY_SAMPLES_PER_S`] at `sample_rate_hz`,
+/// never below real time.
+pub fn max_replay_factor(sample_rate_hz: f64) -> f64 {
+    if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
+        (MAX_REPLAY_SAMPLES_PER_S / sample_rate_hz).max(1.0)
+    } else {
+        1.0
+    }
+}
 
 /// How the view is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -170,9 +186,13 @@ impl Kept {
 struct Processes {
     /// Where their logs are.
     dir: PathBuf,
-    sim: ChildProcess,
-    /// Acquisition, estimator, publisher: stopped in this order (upstream first).
+    /// The simulator on its pseudo-terminals; `None` for a replay (it wrote a recording).
+    sim: Option<ChildProcess>,
+    /// Acquisition, estimator, publisher: stopped in this order (upstream first). For a
+    /// replay acquisition comes last into it, once the consumer is connected, and is put first.
     daemon: Vec<ChildProcess>,
+    /// `--speed max`: acquisition replays the simulator's recording and ends with it.
+    replay: bool,
 }
 
 /// Runs the demonstration until the scenario ends or `stop` is set.
@@ -207,38 +227,59 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
         &demo_config::derive(&base, &settings(PLACEHOLDER_PORTS.0, PLACEHOLDER_PORTS.1))?,
     )?;
     let truth_path = dir.join("truth.csv");
-    let sim_program = Program::new(
-        SIM,
-        &exes[0],
-        [
-            "--config".into(),
-            sim_config.clone().into_os_string(),
-            "--scenario".into(),
-            options.scenario.clone().into(),
-            "--duration".into(),
-            options.duration_s.to_string().into(),
-            "--speed".into(),
-            options.speed.clone().into(),
-            "--seed".into(),
-            options.seed.to_string().into(),
-            "--truth".into(),
-            truth_path.clone().into_os_string(),
-            "--pty".into(),
-            "--quiet".into(),
-        ]
-        .into_iter()
-        .collect::<Vec<std::ffi::OsString>>(),
-    );
-    let mut sim = ChildProcess::spawn(&sim_program, Stdio::piped(), log_file(&dir, SIM)?)
+    // `--speed max`: a live pseudo-terminal has no pace to put on the receive times (the whole
+    // drive arrives at once and every fix gets the same time), so the simulator writes a
+    // recording with simulated receive times and acquisition replays it.
+    let replay = options.speed == "max";
+    let recording = dir.join("drive.insrec");
+    let mut sim_args: Vec<std::ffi::OsString> = vec![
+        "--config".into(),
+        sim_config.clone().into_os_string(),
+        "--scenario".into(),
+        options.scenario.clone().into(),
+        "--duration".into(),
+        options.duration_s.to_string().into(),
+        "--seed".into(),
+        options.seed.to_string().into(),
+        "--truth".into(),
+        truth_path.clone().into_os_string(),
+        "--quiet".into(),
+    ];
+    if replay {
+        sim_args.extend(["--recording".into(), recording.clone().into_os_string()]);
+    } else {
+        sim_args.extend(["--speed".into(), options.speed.clone().into(), "--pty".into()]);
+    }
+    let sim_program = Program::new(SIM, &exes[0], sim_args);
+    let stdout = if replay { Stdio::null() } else { Stdio::piped() };
+    let mut sim = ChildProcess::spawn(&sim_program, stdout, log_file(&dir, SIM)?)
         .with_context(|| format!("cannot start {}", sim_program.command_line()))?;
-    let (dsp_port, gnss_port) = read_pty_paths(&mut sim, &dir)?;
+    let (dsp_port, gnss_port) = if replay {
+        if !live {
+            println!("ins-sim: writing the drive into {}", recording.display());
+        }
+        wait_for_recording(&mut sim, &dir, stop)?;
+        (
+            PLACEHOLDER_PORTS.0.to_owned(),
+            PLACEHOLDER_PORTS.1.to_owned(),
+        )
+    } else {
+        read_pty_paths(&mut sim, &dir)?
+    };
     let config_path = dir.join("config.toml");
     let config_text = demo_config::derive(&base, &settings(&dsp_port, &gnss_port))?;
     write(&config_path, &config_text)?;
     let config = Config::from_toml_str(&config_text)
         .map_err(|e| anyhow::anyhow!("the demo's configuration: {e}"))?;
 
+    let replay_factor = max_replay_factor(config.board().sample_rate_hz());
+    let ready = if replay {
+        Some(ReadySocket::bind(&dir)?)
+    } else {
+        None
+    };
     let mut daemon = Vec::new();
+    let mut feed = None;
     for (name, exe, prefix_flag) in [
         (ACQUISITION, &exes[1], "--iceoryx2-prefix"),
         (ESTIMATOR, &exes[2], "--iceoryx2-prefix"),
@@ -257,20 +298,43 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
             .collect::<Vec<std::ffi::OsString>>(),
         );
         program.env.push(("RUST_LOG".into(), "info".into()));
+        if replay && name == ACQUISITION {
+            program.args.extend([
+                "--replay".into(),
+                recording.clone().into_os_string(),
+                "--speed".into(),
+                replay_factor.to_string().into(),
+            ]);
+            feed = Some(program);
+            continue;
+        }
+        if let Some(r) = &ready {
+            program.env.push(("NOTIFY_SOCKET".into(), r.path.clone().into()));
+        }
         let child = ChildProcess::spawn(&program, Stdio::null(), log_file(&dir, name)?)
             .with_context(|| format!("cannot start {}", program.command_line()))?;
         daemon.push(child);
     }
     let mut processes = Processes {
         dir: dir.clone(),
-        sim,
+        sim: (!replay).then_some(sim),
         daemon,
+        replay,
+    };
+    if let Some(r) = &ready {
+        // The estimator must subscribe before the replay starts: the raw samples have no
+        // history for a late subscriber.
+        r.wait_for(processes.daemon.len(), &mut processes, stop)?;
+    }
+    let pace = if replay {
+        format!("max (a recording replayed at {replay_factor:.0}x)")
+    } else {
+        format!("{}x", options.speed)
     };
     let title = format!(
-        "ins demo: {} {} s at {}x, mode {}, {} Hz, prefix {prefix}",
+        "ins demo: {} {} s at {pace}, mode {}, {} Hz, prefix {prefix}",
         options.scenario,
         options.duration_s,
-        options.speed,
         config.filter().mode.name(),
         config.board().sample_rate_hz()
     );
@@ -281,7 +345,16 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
 
     let iox = ins_ipc::iceoryx2_config(config.iceoryx2(), None)?;
     let channels = view::channel_infos(&config);
-    let watched = watch(&iox, &config, &mut processes, &title, &channels, live, stop);
+    let watched = watch(
+        &iox,
+        &config,
+        &mut processes,
+        feed.as_ref(),
+        &title,
+        &channels,
+        live,
+        stop,
+    );
     // Stop everything, whatever the watch ended with.
     let mut failures = stop_all(&mut processes);
     let (poses, kept) = match watched {
@@ -388,6 +461,73 @@ fn read_pty_paths(sim: &mut ChildProcess, dir: &Path) -> anyhow::Result<(String,
     }
 }
 
+/// Waits for the simulator to have written its recording (it ends by itself).
+fn wait_for_recording(sim: &mut ChildProcess, dir: &Path, stop: &AtomicBool) -> anyhow::Result<()> {
+    let started = Instant::now();
+    loop {
+        if let Some(status) = sim.try_wait()? {
+            if status.success() {
+                return Ok(());
+            }
+            bail!(
+                "ins-sim ended with {}; its log ends:\n{}",
+                describe(status),
+                log_tail(dir, SIM)
+            );
+        }
+        if stop.load(Ordering::Relaxed) || started.elapsed() > RECORDING_TIMEOUT {
+            let _ = sim.stop(STOP_TIMEOUT);
+            bail!("the simulation was stopped before its recording was written");
+        }
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// systemd's readiness protocol without systemd: a datagram socket given to the processes as
+/// `NOTIFY_SOCKET`, on which each says `READY=1` once its services are up.
+struct ReadySocket {
+    socket: std::os::unix::net::UnixDatagram,
+    path: PathBuf,
+}
+
+impl ReadySocket {
+    fn bind(dir: &Path) -> anyhow::Result<Self> {
+        let path = dir.join("notify.sock");
+        let socket = std::os::unix::net::UnixDatagram::bind(&path)
+            .with_context(|| format!("cannot bind {}", path.display()))?;
+        socket.set_read_timeout(Some(Duration::from_millis(100)))?;
+        Ok(Self { socket, path })
+    }
+
+    /// Waits for `count` `READY=1`, while no process has ended.
+    fn wait_for(
+        &self,
+        count: usize,
+        processes: &mut Processes,
+        stop: &AtomicBool,
+    ) -> anyhow::Result<()> {
+        let started = Instant::now();
+        let mut ready = 0;
+        let mut buf = [0_u8; 256];
+        while ready < count {
+            if let Ok(n) = self.socket.recv(&mut buf) {
+                let text = String::from_utf8_lossy(&buf[..n]);
+                ready += text.lines().filter(|l| *l == "READY=1").count();
+            }
+            if let Some(f) = daemon_failure(processes) {
+                bail!("{f}");
+            }
+            if stop.load(Ordering::Relaxed) {
+                return Ok(());
+            }
+            if started.elapsed() > START_TIMEOUT {
+                bail!("the processes were not ready within {START_TIMEOUT:?}");
+            }
+        }
+        Ok(())
+    }
+}
+
 /// What the watch saw.
 struct Watched {
     poses: u64,
@@ -396,11 +536,14 @@ struct Watched {
 }
 
 /// Connects a consumer and shows what it receives until the scenario ends (and the last poses
-/// are in), `stop` is set, or a process of the daemon ends by itself.
+/// are in), `stop` is set, or a process of the daemon ends by itself. `feed`, for a replay, is
+/// started once the consumer is connected.
+#[allow(clippy::too_many_arguments)]
 fn watch(
     iox: &iceoryx2::config::Config,
     config: &Config,
     processes: &mut Processes,
+    feed: Option<&Program>,
     title: &str,
     channels: &[ChannelInfo],
     live: bool,
@@ -438,6 +581,15 @@ fn watch(
         &config.iceoryx2().services.acquisition_health,
         ServiceLimits::LATEST,
     )?;
+    if let Some(program) = feed {
+        let child = ChildProcess::spawn(
+            program,
+            Stdio::null(),
+            log_file(&processes.dir, program.name.as_str())?,
+        )
+        .with_context(|| format!("cannot start {}", program.command_line()))?;
+        processes.daemon.insert(0, child);
+    }
     let _terminal = TerminalGuard(live);
     let mut out = std::io::stdout();
     if live {
@@ -502,16 +654,25 @@ fn watch(
             break;
         }
         if sim_ended.is_none() {
-            if let Some(status) = processes.sim.try_wait()? {
-                if !status.success() {
-                    failures.push(format!(
-                        "ins-sim ended with {}: {}",
-                        describe(status),
-                        log_tail(&processes.dir, SIM)
-                    ));
-                    break;
+            // The end of the scenario: the simulator's, or for a replay acquisition's.
+            let source = if processes.replay {
+                processes.daemon.first_mut()
+            } else {
+                processes.sim.as_mut()
+            };
+            if let Some(source) = source {
+                if let Some(status) = source.try_wait()? {
+                    if !status.success() {
+                        failures.push(format!(
+                            "{} ended with {}: {}",
+                            source.name(),
+                            describe(status),
+                            log_tail(&processes.dir, source.name())
+                        ));
+                        break;
+                    }
+                    sim_ended = Some(Instant::now());
                 }
-                sim_ended = Some(Instant::now());
             }
         }
         if let Some(ended) = sim_ended {
@@ -534,9 +695,14 @@ fn watch(
     })
 }
 
-/// A daemon process that ended by itself, in words.
+/// A daemon process that ended by itself, in words (not a replay's acquisition, which ends
+/// with its recording).
 fn daemon_failure(processes: &mut Processes) -> Option<String> {
+    let replay = processes.replay;
     for child in &mut processes.daemon {
+        if replay && child.name() == ACQUISITION {
+            continue;
+        }
         match child.try_wait() {
             Ok(Some(status)) => {
                 return Some(format!(
@@ -578,9 +744,13 @@ fn stop_all(processes: &mut Processes) -> Vec<String> {
             )),
             Err(e) => failures.push(format!("stopping {}: {e}", child.name())),
         };
-    stop_one(&mut processes.sim, SIM_STOP_TIMEOUT, true);
+    if let Some(sim) = &mut processes.sim {
+        stop_one(sim, SIM_STOP_TIMEOUT, true);
+    }
+    let replay = processes.replay;
     for child in &mut processes.daemon {
-        stop_one(child, STOP_TIMEOUT, false);
+        let ends_by_itself = replay && child.name() == ACQUISITION;
+        stop_one(child, STOP_TIMEOUT, ends_by_itself);
     }
     failures
 }

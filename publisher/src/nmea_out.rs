@@ -1,15 +1,24 @@
 //! NMEA 0183 output of the fused solution, for gpsd and every program that speaks NMEA: one
-//! epoch is GGA, RMC, VTG and HDT. GGA, RMC and VTG are written by `ins_nmea::format` (which
-//! checks each line by parsing it back); HDT, which `ins_nmea` does not read, is written and
-//! read here.
+//! epoch is GGA, GST, RMC, VTG and HDT. GGA, GST, RMC and VTG are written by
+//! `ins_nmea::format` (which checks each line by parsing it back); HDT, which `ins_nmea` does
+//! not read, is written and read here.
 //!
 //! What is written (see `docs/publisher.md`):
 //! - GGA quality 1 (GNSS) while GNSS aids the solution, 6 (estimated) when dead reckoning
 //!   (`NAV_STATUS_DEAD_RECKONING`, no GNSS aiding, or `dead_reckoning_s` over a limit), 0 with
 //!   empty position when there is no position or the pose is stale. RMC and VTG say the same
 //!   with their mode letter (A, E, N) and RMC status (A, or V when invalid).
-//! - Altitude is the ellipsoidal height with a geoid separation of 0: the estimator has no
-//!   geoid model, and this way `altitude + separation` is the height it estimated.
+//! - Altitude above the geoid is the ellipsoidal height less the installation's geoid
+//!   separation ([`NmeaOptions::geoid_separation_m`], `--geoid-separation-m`), written in the
+//!   separation field: `altitude + separation` is always the height the estimator estimated.
+//!   The estimator has no geoid model; with the default 0 the altitude is the ellipsoidal
+//!   height.
+//! - The error estimate: GST carries the north, east and down sigmas of the position (and the
+//!   error ellipse: the larger of the two as semi-major axis, north or east), and GGA's HDOP
+//!   is chosen so that gpsd's `eph` (HDOP × [`GPSD_UERE_M`]) is the 95 % horizontal radius
+//!   ([`horizontal_95_m`]). GGA's satellite count is a nominal [`NOMINAL_SATELLITES_USED`]
+//!   while GNSS aids the solution and 0 otherwise: the solution does not carry the receiver's
+//!   count, and gpsd needs a count or an HDOP for a 3D fix.
 //! - Course over ground from the NED velocity, left empty below [`MIN_COURSE_SPEED_MPS`]
 //!   where it is noise; HDT is the yaw, empty until the heading is initialised.
 //! - Time and date from `utc_unix_ns`, empty without `NAV_STATUS_UTC_VALID`.
@@ -22,7 +31,7 @@ use ins_messages::{
 };
 use ins_nmea::format::{FormatError, NmeaLine, format_sentence};
 use ins_nmea::{
-    Date, FixQuality, Gga, LatLon, PosMode, Rmc, RmcStatus, Sentence, SentenceData, Talker,
+    Date, FixQuality, Gga, Gst, LatLon, PosMode, Rmc, RmcStatus, Sentence, SentenceData, Talker,
     UtcTime, Vtg, checksum,
 };
 use thiserror::Error;
@@ -32,6 +41,21 @@ pub const DEFAULT_DEAD_RECKONING_AFTER_S: f64 = 3.0;
 
 /// Below this horizontal speed the course over ground is left empty, m/s.
 pub const MIN_COURSE_SPEED_MPS: f64 = 0.2;
+
+/// gpsd's user equivalent range error for a fix without DGPS, m (95 %; `P_UERE_NO_DGPS` of
+/// gpsd 3.22): gpsd reports `eph = HDOP × 19 m` for an NMEA receiver.
+pub const GPSD_UERE_M: f64 = 19.0;
+
+/// GGA's satellite count while GNSS aids the solution (nominal: the solution does not carry
+/// the receiver's count).
+pub const NOMINAL_SATELLITES_USED: u8 = 12;
+
+/// Radius of the 95 % circle of a circular two-dimensional normal distribution, in sigmas:
+/// `sqrt(−2 ln 0.05)` (the χ² distribution with 2 degrees of freedom).
+const HORIZONTAL_95_PER_SIGMA: f64 = 2.447_746_830_680_816;
+
+/// The HDOP written stays in [0.01, 99.99] (two decimals, never 0 with a fix).
+const HDOP_RANGE: (f64, f64) = (0.01, 99.99);
 
 /// Talker of every sentence written: `GN`, a combined solution (the parsers of gpsd and of
 /// `ins_nmea` accept it).
@@ -55,13 +79,57 @@ pub enum FixKind {
 pub struct NmeaOptions {
     /// Age of the last GNSS update beyond which the fix is called dead reckoning, s.
     pub dead_reckoning_after_s: f64,
+    /// Height of the geoid above the WGS-84 ellipsoid where the vehicle drives, m (GGA's
+    /// altitude is the ellipsoidal height less this; 0: the ellipsoidal height).
+    pub geoid_separation_m: f64,
 }
 
 impl Default for NmeaOptions {
     fn default() -> Self {
         Self {
             dead_reckoning_after_s: DEFAULT_DEAD_RECKONING_AFTER_S,
+            geoid_separation_m: 0.0,
         }
+    }
+}
+
+/// The 95 % horizontal radius of the solution, m: [`HORIZONTAL_95_PER_SIGMA`] times the RMS of
+/// the north and east sigmas (exact for equal sigmas).
+pub fn horizontal_95_m(nav: &NavSolution) -> f64 {
+    let [var_n, var_e, _] = nav.pos_ned_var_m2;
+    HORIZONTAL_95_PER_SIGMA * (0.5 * (var_n.max(0.0) + var_e.max(0.0))).sqrt()
+}
+
+/// GGA's HDOP for the solution: gpsd's `eph` is then [`horizontal_95_m`] (to 0.01 × 19 m).
+pub fn hdop_for_gpsd(nav: &NavSolution) -> f64 {
+    let hdop = horizontal_95_m(nav) / GPSD_UERE_M;
+    if hdop.is_finite() {
+        hdop.clamp(HDOP_RANGE.0, HDOP_RANGE.1)
+    } else {
+        HDOP_RANGE.1
+    }
+}
+
+/// GST for the solution: the position sigmas north, east, down and the error ellipse (axes
+/// along north and east: the solution carries no north-east correlation); all empty without
+/// a position.
+fn gst_of(nav: &NavSolution, time: Option<UtcTime>, has_position: bool) -> Gst {
+    let [sn, se, sd] = nav.pos_ned_var_m2.map(|v| v.max(0.0).sqrt());
+    let (major, minor, orientation) = if sn >= se {
+        (sn, se, 0.0)
+    } else {
+        (se, sn, 90.0)
+    };
+    let given = |v: f64| (has_position && v.is_finite()).then_some(v);
+    Gst {
+        time,
+        rms_residual_m: None,
+        semi_major_sigma_m: given(major),
+        semi_minor_sigma_m: given(minor),
+        semi_major_orientation_deg: given(orientation),
+        lat_sigma_m: given(sn),
+        lon_sigma_m: given(se),
+        alt_sigma_m: given(sd),
     }
 }
 
@@ -210,8 +278,10 @@ pub fn parse_hdt(line: &[u8]) -> Result<Option<f64>, HdtParseError> {
 /// One epoch of NMEA output.
 #[derive(Debug, Clone, Copy)]
 pub struct NmeaEpoch {
-    /// GGA: position, quality, altitude.
+    /// GGA: position, quality, satellites, HDOP, altitude, geoid separation.
     pub gga: NmeaLine,
+    /// GST: position sigmas and error ellipse.
+    pub gst: NmeaLine,
     /// RMC: time, status, position, speed, course, date, mode.
     pub rmc: NmeaLine,
     /// VTG: course and speed.
@@ -221,10 +291,11 @@ pub struct NmeaEpoch {
 }
 
 impl NmeaEpoch {
-    /// The four lines in the order sent.
-    pub fn lines(&self) -> [&[u8]; 4] {
+    /// The five lines in the order sent.
+    pub fn lines(&self) -> [&[u8]; 5] {
         [
             self.gga.as_bytes(),
+            self.gst.as_bytes(),
             self.rmc.as_bytes(),
             self.vtg.as_bytes(),
             self.hdt.as_bytes(),
@@ -289,17 +360,23 @@ pub fn nmea_epoch(
         .filter(|s| *s >= MIN_COURSE_SPEED_MPS)
         .map(|_| heading_deg(ve.atan2(vn)));
     let has_height = kind != FixKind::Invalid;
+    let separation_m = options.geoid_separation_m;
     let gga = Gga {
         time: utc.map(|(t, _)| t),
         position,
         quality,
-        satellites_used: None,
-        hdop: None,
-        altitude_msl_m: has_height.then_some(nav.height_m),
-        geoid_separation_m: has_height.then_some(0.0),
+        satellites_used: Some(if kind == FixKind::Gnss {
+            NOMINAL_SATELLITES_USED
+        } else {
+            0
+        }),
+        hdop: has_height.then(|| hdop_for_gpsd(nav)),
+        altitude_msl_m: has_height.then_some(nav.height_m - separation_m),
+        geoid_separation_m: has_height.then_some(separation_m),
         dgps_age_s: None,
         dgps_station_id: None,
     };
+    let gst = gst_of(nav, utc.map(|(t, _)| t), has_height);
     let rmc = Rmc {
         time: utc.map(|(t, _)| t),
         status,
@@ -326,6 +403,7 @@ pub fn nmea_epoch(
     };
     Ok(NmeaEpoch {
         gga: line(SentenceData::Gga(gga))?,
+        gst: line(SentenceData::Gst(gst))?,
         rmc: line(SentenceData::Rmc(rmc))?,
         vtg: line(SentenceData::Vtg(vtg))?,
         hdt: format_hdt(heading),
@@ -393,6 +471,65 @@ mod tests {
         };
         assert_eq!(vtg.mode, Some(PosMode::Autonomous));
         assert_eq!(parse_hdt(epoch.hdt.as_bytes()), Ok(Some(270.0)));
+    }
+
+    #[test]
+    fn gga_and_gst_carry_the_error_estimate_and_the_geoid() {
+        let mut n = nav(AIDED);
+        n.pos_ned_var_m2 = [4.0, 9.0, 16.0];
+        let options = NmeaOptions {
+            geoid_separation_m: 47.5,
+            ..NmeaOptions::default()
+        };
+        let epoch = nmea_epoch(&n, false, &options).unwrap();
+        let SentenceData::Gga(gga) = parsed(&epoch.gga) else {
+            panic!("not GGA")
+        };
+        assert_eq!(gga.satellites_used, Some(NOMINAL_SATELLITES_USED));
+        assert_eq!(gga.altitude_msl_m, Some(512.25 - 47.5));
+        assert_eq!(gga.geoid_separation_m, Some(47.5));
+        // 95 % radius: sqrt(-2 ln 0.05) · sqrt((4 + 9) / 2) = 6.2406 m; / 19 m = 0.328.
+        let radius = (-2.0 * 0.05_f64.ln()).sqrt() * 6.5_f64.sqrt();
+        assert!((horizontal_95_m(&n) - radius).abs() < 1e-12);
+        assert_eq!(gga.hdop, Some(0.33));
+        let SentenceData::Gst(gst) = parsed(&epoch.gst) else {
+            panic!("not GST")
+        };
+        assert_eq!(gst.time, gga.time);
+        assert_eq!(
+            (gst.lat_sigma_m, gst.lon_sigma_m, gst.alt_sigma_m),
+            (Some(2.0), Some(3.0), Some(4.0))
+        );
+        assert_eq!(
+            (
+                gst.semi_major_sigma_m,
+                gst.semi_minor_sigma_m,
+                gst.semi_major_orientation_deg
+            ),
+            (Some(3.0), Some(2.0), Some(90.0)),
+            "east is the larger axis"
+        );
+        assert_eq!(gst.rms_residual_m, None);
+        // A tiny or a huge sigma stays a valid HDOP.
+        n.pos_ned_var_m2 = [1e-8, 1e-8, 1e-8];
+        assert_eq!(hdop_for_gpsd(&n), 0.01);
+        n.pos_ned_var_m2 = [1e12, 1e12, 1e12];
+        assert_eq!(hdop_for_gpsd(&n), 99.99);
+        // Dead reckoning: no satellite; no position: no sigma.
+        let dr = nmea_epoch(&nav(AIDED | NAV_STATUS_DEAD_RECKONING), false, &options).unwrap();
+        let SentenceData::Gga(gga) = parsed(&dr.gga) else {
+            panic!("not GGA")
+        };
+        assert_eq!(gga.satellites_used, Some(0));
+        let none = nmea_epoch(&nav(0), false, &options).unwrap();
+        let SentenceData::Gst(gst) = parsed(&none.gst) else {
+            panic!("not GST")
+        };
+        assert_eq!((gst.lat_sigma_m, gst.semi_major_sigma_m), (None, None));
+        let SentenceData::Gga(gga) = parsed(&none.gga) else {
+            panic!("not GGA")
+        };
+        assert_eq!((gga.hdop, gga.altitude_msl_m), (None, None));
     }
 
     #[test]
@@ -503,6 +640,7 @@ mod tests {
             utc_s in 0_i64..4_000_000_000,
             status in 0_u32..256,
             dr_s in 0.0_f64..100.0,
+            var_m2 in proptest::array::uniform3(0.0_f64..1e7),
         ) {
             let mut n = nav(status);
             n.lat_rad = lat_deg.to_radians();
@@ -512,8 +650,9 @@ mod tests {
             n.yaw_rad = yaw_deg.to_radians();
             n.utc_unix_ns = utc_s * 1_000_000_000;
             n.dead_reckoning_s = dr_s;
+            n.pos_ned_var_m2 = var_m2;
             let epoch = nmea_epoch(&n, false, &NmeaOptions::default()).unwrap();
-            for line in [&epoch.gga, &epoch.rmc, &epoch.vtg] {
+            for line in [&epoch.gga, &epoch.gst, &epoch.rmc, &epoch.vtg] {
                 prop_assert!(parse_sentence(line.as_bytes()).is_ok());
             }
             prop_assert!(parse_hdt(epoch.hdt.as_bytes()).is_ok());

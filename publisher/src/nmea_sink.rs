@@ -170,7 +170,7 @@ mod tests {
     }
 
     #[test]
-    fn writes_four_lines_per_epoch_and_counts() {
+    fn writes_five_lines_per_epoch_and_counts() {
         let out = Shared::default();
         let sink = NmeaSink::start(out.clone(), NmeaOptions::default()).unwrap();
         let nav = NavSolution {
@@ -183,7 +183,7 @@ mod tests {
         let counters = Arc::clone(&sink.counters);
         drop(sink);
         let text = String::from_utf8(out.0.lock().unwrap().clone()).unwrap();
-        assert_eq!(text.lines().count(), 8);
+        assert_eq!(text.lines().count(), 10);
         assert_eq!(counters.written.load(Ordering::Relaxed), 2);
         assert_eq!(counters.errors.load(Ordering::Relaxed), 0);
     }

@@ -3,6 +3,7 @@
 
 pub mod alloc;
 pub mod chain;
+pub mod gpsd;
 pub mod hostile;
 
 pub mod pty;

@@ -142,3 +142,52 @@ fn the_demo_runs_stops_cleanly_and_reports_its_accuracy() {
     assert!(heading < DEMO_HEADING_BOUND_DEG, "{out}");
     assert!(!out.contains("problem:"), "{out}");
 }
+
+#[test]
+fn the_demo_at_max_speed_replays_a_recording_with_the_same_accuracy() {
+    let mut demo = Proc::spawn(
+        &program("ins"),
+        &[
+            "demo",
+            "--plain",
+            "--duration",
+            "40",
+            "--speed",
+            "max",
+            "--mode",
+            "fixed",
+            "--seed",
+            "2",
+        ],
+        &[],
+    );
+    let lines = demo.all_lines();
+    let (status, err) = demo.wait();
+    let out = lines.join("\n");
+    assert!(status.success(), "ins demo --speed max: {status}\n{out}\n{err}");
+    assert!(out.contains("at max (a recording replayed at"), "{out}");
+    let prefix = lines
+        .iter()
+        .find(|l| l.starts_with("ins demo:"))
+        .and_then(|l| l.rsplit("prefix ").next())
+        .unwrap()
+        .to_owned();
+    assert!(
+        out.contains(&format!("shared memory: nothing left of prefix {prefix}")),
+        "{out}"
+    );
+    assert_eq!(leftovers(&prefix), Vec::<std::path::PathBuf>::new());
+    // The paper's board at 16 Hz for 40 s: a solution per sample once aligned, none lost by
+    // an overflowing queue.
+    let poses = number_after(&out, "poses received:");
+    let compared = number_after(&out, "truth (");
+    assert!(poses > 400.0 && compared > 300.0, "{out}");
+    let rms = number_after(&out, "horizontal error: RMS");
+    let max = number_after(&out, "m, max");
+    let heading = number_after(&out, "heading error: RMS");
+    eprintln!("demo at max: horizontal RMS {rms} m, max {max} m, heading RMS {heading} deg");
+    assert!(rms < DEMO_RMS_BOUND_M, "{out}");
+    assert!(max < DEMO_MAX_BOUND_M, "{out}");
+    assert!(heading < DEMO_HEADING_BOUND_DEG, "{out}");
+    assert!(!out.contains("problem:"), "{out}");
+}

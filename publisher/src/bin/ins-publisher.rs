@@ -44,7 +44,8 @@ struct Args {
     /// periods from the configuration, at least 50 ms; 500 ms without one).
     #[arg(long, value_parser = clap::value_parser!(u64).range(1..))]
     stale_ms: Option<u64>,
-    /// Serial port or pseudo-terminal for the NMEA output (GGA, RMC, VTG, HDT).
+    /// Serial port or pseudo-terminal for the NMEA output (GGA, GST, RMC, VTG, HDT), e.g. for
+    /// gpsd.
     #[arg(long)]
     nmea_port: Option<String>,
     /// Baud rate of the NMEA port.
@@ -56,6 +57,11 @@ struct Args {
     /// Call the fix dead reckoning once the last GNSS update is this old, s.
     #[arg(long, default_value_t = DEFAULT_DEAD_RECKONING_AFTER_S)]
     dr_after_s: f64,
+    /// Geoid height above the WGS-84 ellipsoid where the vehicle drives, m: GGA's altitude
+    /// (above the geoid) is the estimated ellipsoidal height less this, and GGA's separation
+    /// field carries it (0: the altitude is the ellipsoidal height).
+    #[arg(long, default_value_t = 0.0, allow_negative_numbers = true)]
+    geoid_separation_m: f64,
 }
 
 fn main() -> ExitCode {
@@ -107,12 +113,16 @@ fn start(args: &Args) -> anyhow::Result<()> {
     if !(args.dr_after_s.is_finite() && args.dr_after_s >= 0.0) {
         anyhow::bail!("--dr-after-s must be a number of seconds >= 0");
     }
+    if !(args.geoid_separation_m.is_finite() && args.geoid_separation_m.abs() <= 200.0) {
+        anyhow::bail!("--geoid-separation-m must be a height in metres within ±200");
+    }
     let nmea = args
         .nmea_port
         .as_deref()
         .map(|path| {
             let options = NmeaOptions {
                 dead_reckoning_after_s: args.dr_after_s,
+                geoid_separation_m: args.geoid_separation_m,
             };
             NmeaSink::open(path, args.nmea_baud, options)
         })
