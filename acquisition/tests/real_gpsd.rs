@@ -77,7 +77,7 @@ fn fixes_from_the_simulator_through_a_real_gpsd() {
             .filter(|f| f.header.has(GNSS_VALID_POSITION))
             .count()
     };
-    subscriber.wait_until("five positioned fixes through gpsd", |r| positioned(r) >= 5);
+    subscriber.wait_until("eight positioned fixes through gpsd", |r| positioned(r) >= 8);
     let h = subscriber.health_where("gpsd's TPV counted", |h| h.nmea.gga >= 5);
     assert_eq!(h.nmea.malformed, 0, "every gpsd report read");
     let (ok, log) = acq.terminate();
@@ -92,31 +92,30 @@ fn fixes_from_the_simulator_through_a_real_gpsd() {
         .filter(|f| f.header.has(GNSS_VALID_POSITION))
         .collect();
     assert!(fixes.len() >= 5, "{} positioned fixes", fixes.len());
-    let mut last_utc = None;
+    // gpsd reports a TPV when a cycle's data is complete, and until it has learnt the
+    // receiver's cycle, after sentences within it too (RMC alone gives a 2D TPV): every fix
+    // is on the track, in order, and the complete ones are 3D with heights.
+    let mut last_utc = 0;
+    let mut complete = 0;
     for f in &fixes {
-        assert!(
-            f.header
-                .has(GNSS_VALID_HEIGHT_ELLIPSOID | GNSS_VALID_UTC_TIME),
-            "{f:?}"
-        );
-        assert_eq!(f.fix_type, FIX_TYPE_3D);
-        // The receiver's noise and multipath are a few metres; the track is the antenna's
-        // IMU 1.2 m below it.
+        // The receiver's noise and multipath are a few metres; the track is the IMU's, 1.2 m
+        // below the antenna.
         let off_m = distance_to_track_m(&track, f.lat_rad.to_degrees(), f.lon_rad.to_degrees());
         assert!(off_m < 25.0, "a fix {off_m:.1} m off the drive: {f:?}");
-        assert!((-100.0..2000.0).contains(&f.height_ellipsoid_m), "{f:?}");
-        // One fix per receiver epoch (1 Hz), in order.
-        if let Some(prev) = last_utc {
-            assert!(f.utc_unix_ns > prev, "fixes out of order");
+        assert!(f.header.has(GNSS_VALID_UTC_TIME), "{f:?}");
+        assert!(f.utc_unix_ns >= last_utc, "fixes out of order: {f:?}");
+        assert_eq!(f.utc_unix_ns % 1_000_000_000, 0, "1 Hz epochs: {f:?}");
+        last_utc = f.utc_unix_ns;
+        if f.fix_type == FIX_TYPE_3D {
+            assert!(f.header.has(GNSS_VALID_HEIGHT_ELLIPSOID), "{f:?}");
+            assert!((-100.0..2000.0).contains(&f.height_ellipsoid_m), "{f:?}");
+            complete += 1;
         }
-        last_utc = Some(f.utc_unix_ns);
     }
-    let utc_steps: Vec<i64> = fixes
-        .windows(2)
-        .map(|w| w[1].utc_unix_ns - w[0].utc_unix_ns)
-        .collect();
-    assert!(
-        utc_steps.iter().all(|s| s % 1_000_000_000 == 0),
-        "{utc_steps:?}"
+    eprintln!(
+        "{} fixes, {} positioned, {complete} 3D, through gpsd",
+        got.fixes.len(),
+        fixes.len()
     );
+    assert!(complete >= 3, "{complete} 3D fixes of {}", fixes.len());
 }

@@ -87,17 +87,15 @@ fn gpsd_reports_the_pose_with_its_error_estimate() {
         let complete = |r: &serde_json::Value| {
             r["mode"] == 3 && ["eph", "speed", "track", "lat"].iter().all(|k| r[k].is_number())
         };
-        while let Some(r) = watch.next_of("TPV", Duration::from_millis(300)) {
-            if complete(&r) {
+        while let Some(r) = watch.next(Duration::from_millis(300)) {
+            if r["class"] == "GST" {
+                gst = Some(r);
+            } else if r["class"] == "TPV" && complete(&r) {
                 tpv = Some(r);
-                break;
             }
         }
-        if tpv.is_some() {
-            gst = watch.next_of("GST", Duration::from_secs(2));
-            if gst.is_some() {
-                break;
-            }
+        if tpv.is_some() && gst.is_some() {
+            break;
         }
     }
     let (ok, log) = publisher.stop();

@@ -127,14 +127,25 @@ impl Watch {
     /// The next report of class `class` within `wait`, `None` on timeout.
     pub fn next_of(&mut self, class: &str, wait: Duration) -> Option<serde_json::Value> {
         let deadline = Instant::now() + wait;
+        while let Some(r) = self.next(deadline.saturating_duration_since(Instant::now())) {
+            if r["class"] == class {
+                return Some(r);
+            }
+        }
+        None
+    }
+
+    /// The next report of any class within `wait`, `None` on timeout.
+    pub fn next(&mut self, wait: Duration) -> Option<serde_json::Value> {
+        let deadline = Instant::now() + wait;
         while Instant::now() < deadline {
             match self.reader.read_line(&mut self.line) {
                 Ok(0) => return None,
                 Ok(_) if self.line.ends_with('\n') => {
                     let report: Option<serde_json::Value> = serde_json::from_str(&self.line).ok();
                     self.line.clear();
-                    if let Some(r) = report.filter(|r| r["class"] == class) {
-                        return Some(r);
+                    if report.is_some() {
+                        return report;
                     }
                 }
                 Ok(_) => {}
