@@ -51,6 +51,9 @@ enum Command {
         duration: f64,
         /// Pace: a factor of real time, or `max`. Up to about 4 the estimator keeps up with
         /// the pace of the fixes; at 10 it currently does not align (see docs/deploy.md).
+        /// `max` has ins-sim write a recording and ins-acquisition replay it with its
+        /// simulated receive times, at 4000 board samples a second (the estimator keeps up,
+        /// and the times are right whatever the pace).
         #[arg(long, default_value = "2")]
         speed: String,
         /// What the primary filters estimate, written into the configuration's `[filter] mode`:
