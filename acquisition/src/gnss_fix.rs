@@ -200,7 +200,20 @@ impl FixAssembler {
         rx_host_ns: u64,
         mut emit: impl FnMut(GnssFix),
     ) {
-        self.poll(rx_host_ns, &mut emit);
+        self.push_timed(sentence, line_len, rx_host_ns, |fix, _| emit(fix));
+    }
+
+    /// [`FixAssembler::push`], with each fix's receiver-side delay (latency and the first
+    /// line's time on the line, ns: `header.host_time_ns` is the first byte's receive time
+    /// less it) for [`set_board_time_after_delay`].
+    pub fn push_timed(
+        &mut self,
+        sentence: &Sentence,
+        line_len: usize,
+        rx_host_ns: u64,
+        mut emit: impl FnMut(GnssFix, u64),
+    ) {
+        self.poll_timed(rx_host_ns, &mut emit);
         let time_ns = sentence_time_ns(sentence);
         if let Some(t) = time_ns {
             match self.epoch.time_of_day_ns {
@@ -253,6 +266,11 @@ impl FixAssembler {
     /// time `now_host_ns`. Call it when a read times out, so the last epoch before a pause is
     /// not held back.
     pub fn poll(&mut self, now_host_ns: u64, mut emit: impl FnMut(GnssFix)) {
+        self.poll_timed(now_host_ns, |fix, _| emit(fix));
+    }
+
+    /// [`FixAssembler::poll`], with each fix's receiver-side delay.
+    pub fn poll_timed(&mut self, now_host_ns: u64, mut emit: impl FnMut(GnssFix, u64)) {
         let quiet = now_host_ns.saturating_sub(self.epoch.last_rx_ns) >= self.config.quiet_gap_ns;
         if !self.epoch.is_empty() && quiet {
             self.finish(EpochEnd::QuietGap, &mut emit);
@@ -261,6 +279,11 @@ impl FixAssembler {
 
     /// Emits the epoch in progress whatever the time (end of input).
     pub fn flush(&mut self, mut emit: impl FnMut(GnssFix)) {
+        self.flush_timed(|fix, _| emit(fix));
+    }
+
+    /// [`FixAssembler::flush`], with each fix's receiver-side delay.
+    pub fn flush_timed(&mut self, mut emit: impl FnMut(GnssFix, u64)) {
         if !self.epoch.is_empty() {
             self.finish(EpochEnd::QuietGap, &mut emit);
         }
@@ -290,7 +313,12 @@ impl FixAssembler {
         }
     }
 
-    fn finish(&mut self, end: EpochEnd, emit: &mut impl FnMut(GnssFix)) {
+    /// The configured receiver latency, ns.
+    pub fn latency_ns(&self) -> u64 {
+        self.config.latency_ns
+    }
+
+    fn finish(&mut self, end: EpochEnd, emit: &mut impl FnMut(GnssFix, u64)) {
         match end {
             EpochEnd::NewTime => self.counters.ended_by_new_time += 1,
             EpochEnd::QuietGap => self.counters.ended_by_quiet_gap += 1,
@@ -298,6 +326,7 @@ impl FixAssembler {
         }
         self.learn(end);
         let date_days = self.epoch_date_days();
+        let delay_ns = receiver_delay_ns(&self.epoch, &self.config);
         let mut fix = build_fix(&self.epoch, &self.config, date_days, &mut self.counters);
         if fix.validate().is_err() {
             self.counters.failed_validation += 1;
@@ -314,7 +343,7 @@ impl FixAssembler {
             self.last_emitted_time_ns = self.epoch.time_of_day_ns;
         }
         self.epoch = Epoch::default();
-        emit(fix);
+        emit(fix, delay_ns);
     }
 
     /// Days since 1970-01-01 of this epoch: from its RMC, else carried from the last dated
@@ -341,7 +370,25 @@ impl FixAssembler {
 /// (`header.host_time_ns`, host monotonic ns) to board µs, `None` while no mapping is
 /// available. Sets `board_time_us` and `GNSS_VALID_BOARD_TIME`, or clears both.
 pub fn set_board_time(fix: &mut GnssFix, host_to_board_us: impl FnOnce(u64) -> Option<u64>) {
-    match host_to_board_us(fix.header.host_time_ns) {
+    set_board_time_after_delay(fix, 0, host_to_board_us);
+}
+
+/// Places `fix` on the board's timeline from the receive time of its first byte
+/// (`header.host_time_ns + receiver_delay_ns`), mapped to board µs, less the receiver-side
+/// delay in board time. The receiver's latency and the line's byte times pass on the
+/// receiver's clock, not the host's: when the board runs F times faster than the host (a
+/// simulator at `--speed F`), taking them off in host time would put the fix `delay · (F − 1)`
+/// early on the board's timeline (1.6 s at F = 10 and 9600 baud). At real time both give the
+/// same. Sets `board_time_us` and `GNSS_VALID_BOARD_TIME`, or clears both.
+pub fn set_board_time_after_delay(
+    fix: &mut GnssFix,
+    receiver_delay_ns: u64,
+    host_to_board_us: impl FnOnce(u64) -> Option<u64>,
+) {
+    let received_ns = fix.header.host_time_ns.saturating_add(receiver_delay_ns);
+    let board = host_to_board_us(received_ns)
+        .and_then(|us| us.checked_sub(receiver_delay_ns.saturating_add(500) / 1000));
+    match board {
         Some(board_us) => {
             fix.board_time_us = board_us;
             fix.header.status |= GNSS_VALID_BOARD_TIME;
@@ -396,6 +443,15 @@ pub(crate) fn days_from_ymd(year: i64, month: i64, day: i64) -> i64 {
 
 fn plausible_dop(dop: f64, has_fix: bool) -> bool {
     dop.is_finite() && (0.0..=MAX_DOP).contains(&dop) && !(has_fix && dop == 0.0)
+}
+
+/// The receiver latency and the first sentence's line time, ns: from the time of validity to
+/// the receive time of the epoch's first line.
+fn receiver_delay_ns(epoch: &Epoch, config: &FixAssemblerConfig) -> u64 {
+    let line_ns = config
+        .byte_time_ns
+        .saturating_mul(u64::try_from(epoch.first_line_len).unwrap_or(u64::MAX));
+    line_ns.saturating_add(config.latency_ns)
 }
 
 /// The fix of one epoch, validity bits honest; implausible groups are counted and left out.

@@ -25,7 +25,7 @@ use crate::clock::{
 
 /// Notices held between two [`Pipeline::take_notice`] rounds.
 const NOTICE_QUEUE: usize = 8;
-use crate::gnss_fix::{FixAssembler, FixAssemblerConfig, FixCounters, set_board_time};
+use crate::gnss_fix::{FixAssembler, FixAssemblerConfig, FixCounters, set_board_time_after_delay};
 
 /// Time the board takes from a conversion to the first byte of its SAMPLE frame, ns (the
 /// firmware's processing; ins-sim models the same 50 µs).
@@ -203,8 +203,8 @@ impl Pipeline {
             if let Ok(sentence) = result {
                 // The terminator counts for the line's transmission time.
                 let line_len = line.len().saturating_add(2);
-                fixes.push(&sentence, line_len, rx_ns, |fix| {
-                    state.fix(fix, mapping, sink);
+                fixes.push_timed(&sentence, line_len, rx_ns, |fix, delay_ns| {
+                    state.fix(fix, delay_ns, mapping, sink);
                 });
             }
         });
@@ -221,18 +221,26 @@ impl Pipeline {
         } = self;
         nmea.finish(|line, result| {
             if let Ok(sentence) = result {
-                fixes.push(&sentence, line.len().saturating_add(2), rx_ns, |fix| {
-                    state.fix(fix, mapping, sink);
-                });
+                fixes.push_timed(
+                    &sentence,
+                    line.len().saturating_add(2),
+                    rx_ns,
+                    |fix, delay_ns| {
+                        state.fix(fix, delay_ns, mapping, sink);
+                    },
+                );
             }
         });
-        fixes.flush(|fix| state.fix(fix, mapping, sink));
+        fixes.flush_timed(|fix, delay_ns| state.fix(fix, delay_ns, mapping, sink));
     }
 
     /// A fix from another source (gpsd), its host times set: placed on the board timeline
     /// and published.
     pub fn external_fix(&mut self, fix: GnssFix, sink: &mut impl Sink) {
-        self.state.fix(fix, &self.mapping, sink);
+        // gpsd's fixes: the receive time less the configured latency (which covers gpsd's
+        // own delay).
+        let delay_ns = self.fixes.latency_ns();
+        self.state.fix(fix, delay_ns, &self.mapping, sink);
     }
 
     /// Host time `now_ns` has come without data: closes a GNSS epoch after its quiet gap.
@@ -243,7 +251,9 @@ impl Pipeline {
             state,
             ..
         } = self;
-        fixes.poll(now_ns, |fix| state.fix(fix, mapping, sink));
+        fixes.poll_timed(now_ns, |fix, delay_ns| {
+            state.fix(fix, delay_ns, mapping, sink)
+        });
     }
 
     /// End of all input (replay's end, shutdown): flushes both streams.
@@ -487,8 +497,16 @@ impl SampleState {
         sink.raw(&raw);
     }
 
-    fn fix(&mut self, mut fix: GnssFix, mapping: &BoardClockMapping, sink: &mut impl Sink) {
-        set_board_time(&mut fix, |host_ns| mapping.host_to_board_us(host_ns));
+    fn fix(
+        &mut self,
+        mut fix: GnssFix,
+        receiver_delay_ns: u64,
+        mapping: &BoardClockMapping,
+        sink: &mut impl Sink,
+    ) {
+        set_board_time_after_delay(&mut fix, receiver_delay_ns, |host_ns| {
+            mapping.host_to_board_us(host_ns)
+        });
         self.last_fix_rx_ns = Some(fix.host_receive_time_ns);
         self.counters.fixes += 1;
         sink.fix(&fix);

@@ -4,7 +4,9 @@
 //! sequences.
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic)] // test code: a failed expectation panics
 
-use ins_acquisition::gnss_fix::{FixAssembler, FixAssemblerConfig, set_board_time};
+use ins_acquisition::gnss_fix::{
+    FixAssembler, FixAssemblerConfig, set_board_time, set_board_time_after_delay,
+};
 use ins_config::GnssConfig;
 use ins_messages::{
     FIX_QUALITY_GPS, FIX_QUALITY_INVALID, FIX_TYPE_3D, FIX_TYPE_NONE, FIX_TYPE_UNKNOWN,
@@ -337,6 +339,47 @@ fn late_sentence_after_an_early_end_is_dropped_and_set_relearned() {
     assert!(!h.fixes[3].header.has(GNSS_VALID_SIGMAS));
     assert_eq!(h.assembler.counters().late_sentences, 1);
     assert_eq!(h.assembler.learned_epoch(), None);
+}
+
+/// The receiver's latency and the line time pass on the receiver's clock: with a board 10×
+/// faster than the host (a simulator at `--speed 10`) they must not grow tenfold.
+#[test]
+fn the_receiver_delay_is_taken_off_in_board_time() {
+    let gga = line("GPGGA,100001.00,4807.038,N,01131.000,E,1,08,0.9,545.4,M,46.9,M,,");
+    let mut reader = NmeaReader::default();
+    let mut assembler = FixAssembler::new(config());
+    let rx_ns = 3 * S;
+    reader.push_lines(gga.as_bytes(), |raw, result| {
+        let sentence = result.unwrap();
+        assembler.push_timed(&sentence, raw.len() + 2, rx_ns, |_, _| {});
+    });
+    let mut got = Vec::new();
+    assembler.flush_timed(|fix, delay_ns| got.push((fix, delay_ns)));
+    let (fix, delay_ns) = got[0];
+    // 100 ms of latency and the line's 10 bits a byte at 9600 baud.
+    let line_ns = gga.len() as u64 * 10 * S / 9600;
+    assert!(delay_ns.abs_diff(100 * MS + line_ns) < 1_000, "{delay_ns}");
+    assert_eq!(fix.header.host_time_ns, rx_ns - delay_ns);
+    // The host at 10× the board's pace: 100 host ns per board µs.
+    let mut fast = fix;
+    set_board_time_after_delay(&mut fast, delay_ns, |host_ns| Some(host_ns / 100));
+    let true_board_us = rx_ns / 100 - delay_ns / 1000;
+    assert!(fast.board_time_us.abs_diff(true_board_us) <= 1);
+    assert!(fast.header.has(GNSS_VALID_BOARD_TIME));
+    // Taken off in host time the fix would be (F − 1) = 9 delays early: 1.56 s, beyond the
+    // estimator's 1 s horizon.
+    let mut in_host_time = fix;
+    set_board_time(&mut in_host_time, |host_ns| Some(host_ns / 100));
+    let early_us = true_board_us - in_host_time.board_time_us;
+    assert!(early_us.abs_diff(9 * delay_ns / 1000) <= 2, "{early_us}");
+    // At real time the two agree.
+    let (mut a, mut b) = (fix, fix);
+    set_board_time_after_delay(&mut a, delay_ns, |host_ns| Some(host_ns / 1000));
+    set_board_time(&mut b, |host_ns| Some(host_ns / 1000));
+    assert!(a.board_time_us.abs_diff(b.board_time_us) <= 1);
+    // No mapping at the receive time: no board time.
+    set_board_time_after_delay(&mut a, delay_ns, |_| None);
+    assert!(!a.header.has(GNSS_VALID_BOARD_TIME));
 }
 
 #[test]

@@ -63,10 +63,7 @@ fn fixes_from_the_simulator_through_a_real_gpsd() {
         truth.to_str().unwrap(),
     ]);
     let gpsd = Gpsd::start(&exe, &gnss, dir.path("gpsd.log"));
-    let source = format!(
-        "source = \"gpsd\"\ngpsd_address = \"{}\"",
-        gpsd.address()
-    );
+    let source = format!("source = \"gpsd\"\ngpsd_address = \"{}\"", gpsd.address());
     let config = config_file(&dir, &[("source = \"serial\"", &source)]);
     let prefix = unique_test_prefix("realgpsd");
     let subscriber = Subscriber::new(&prefix);
@@ -77,7 +74,9 @@ fn fixes_from_the_simulator_through_a_real_gpsd() {
             .filter(|f| f.header.has(GNSS_VALID_POSITION))
             .count()
     };
-    subscriber.wait_until("eight positioned fixes through gpsd", |r| positioned(r) >= 8);
+    subscriber.wait_until("eight positioned fixes through gpsd", |r| {
+        positioned(r) >= 8
+    });
     let h = subscriber.health_where("gpsd's TPV counted", |h| h.nmea.gga >= 5);
     assert_eq!(h.nmea.malformed, 0, "every gpsd report read");
     let (ok, log) = acq.terminate();

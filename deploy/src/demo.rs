@@ -248,10 +248,18 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
     if replay {
         sim_args.extend(["--recording".into(), recording.clone().into_os_string()]);
     } else {
-        sim_args.extend(["--speed".into(), options.speed.clone().into(), "--pty".into()]);
+        sim_args.extend([
+            "--speed".into(),
+            options.speed.clone().into(),
+            "--pty".into(),
+        ]);
     }
     let sim_program = Program::new(SIM, &exes[0], sim_args);
-    let stdout = if replay { Stdio::null() } else { Stdio::piped() };
+    let stdout = if replay {
+        Stdio::null()
+    } else {
+        Stdio::piped()
+    };
     let mut sim = ChildProcess::spawn(&sim_program, stdout, log_file(&dir, SIM)?)
         .with_context(|| format!("cannot start {}", sim_program.command_line()))?;
     let (dsp_port, gnss_port) = if replay {
@@ -309,7 +317,9 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
             continue;
         }
         if let Some(r) = &ready {
-            program.env.push(("NOTIFY_SOCKET".into(), r.path.clone().into()));
+            program
+                .env
+                .push(("NOTIFY_SOCKET".into(), r.path.clone().into()));
         }
         let child = ChildProcess::spawn(&program, Stdio::null(), log_file(&dir, name)?)
             .with_context(|| format!("cannot start {}", program.command_line()))?;

@@ -11,11 +11,11 @@ use std::io::{Read, Write};
 use std::time::Duration;
 
 use common::*;
-use serialport::SerialPort;
 use ins_messages::NAV_STATUS_UTC_VALID;
 use ins_publisher::nmea_out::{GPSD_UERE_M, horizontal_95_m};
 use ins_tests::chain::TempDir;
 use ins_tests::gpsd::{Gpsd, gpsd_or_skip};
+use serialport::SerialPort;
 
 #[test]
 fn gpsd_reports_the_pose_with_its_error_estimate() {
@@ -85,7 +85,10 @@ fn gpsd_reports_the_pose_with_its_error_estimate() {
         feed.send(pose(t));
         // gpsd reports after each sentence; the one after RMC has it all.
         let complete = |r: &serde_json::Value| {
-            r["mode"] == 3 && ["eph", "speed", "track", "lat"].iter().all(|k| r[k].is_number())
+            r["mode"] == 3
+                && ["eph", "speed", "track", "lat"]
+                    .iter()
+                    .all(|k| r[k].is_number())
         };
         while let Some(r) = watch.next(Duration::from_millis(300)) {
             if r["class"] == "GST" {
@@ -102,12 +105,11 @@ fn gpsd_reports_the_pose_with_its_error_estimate() {
     assert!(ok, "{log}");
     drop(out_slave);
     let _ = copier.join();
-    let tpv = tpv.unwrap_or_else(|| panic!("no 3D TPV with eph from gpsd; its log:\n{}", gpsd.log()));
+    let tpv =
+        tpv.unwrap_or_else(|| panic!("no 3D TPV with eph from gpsd; its log:\n{}", gpsd.log()));
     let gst = gst.unwrap_or_else(|| panic!("no GST from gpsd; its log:\n{}", gpsd.log()));
-    let num = |v: &serde_json::Value, k: &str| {
-        v[k].as_f64()
-            .unwrap_or_else(|| panic!("no {k} in {v}"))
-    };
+    let num =
+        |v: &serde_json::Value, k: &str| v[k].as_f64().unwrap_or_else(|| panic!("no {k} in {v}"));
     assert!((num(&tpv, "lat") - 48.0).abs() < 1e-7, "{tpv}");
     assert!((num(&tpv, "lon") - 11.0).abs() < 1e-7, "{tpv}");
     assert!((num(&tpv, "altHAE") - 560.5).abs() < 1e-3, "{tpv}");
@@ -129,5 +131,8 @@ fn gpsd_reports_the_pose_with_its_error_estimate() {
     for (key, sigma) in [("lat", 2.0), ("lon", 3.0), ("alt", 4.0), ("major", 3.0)] {
         assert!((num(&gst, key) - sigma).abs() < 1e-3, "{key}: {gst}");
     }
-    assert_eq!(tpv["time"].as_str().map(|t| &t[..13]), Some("2026-06-01T10"));
+    assert_eq!(
+        tpv["time"].as_str().map(|t| &t[..13]),
+        Some("2026-06-01T10")
+    );
 }

@@ -164,7 +164,10 @@ fn the_demo_at_max_speed_replays_a_recording_with_the_same_accuracy() {
     let lines = demo.all_lines();
     let (status, err) = demo.wait();
     let out = lines.join("\n");
-    assert!(status.success(), "ins demo --speed max: {status}\n{out}\n{err}");
+    assert!(
+        status.success(),
+        "ins demo --speed max: {status}\n{out}\n{err}"
+    );
     assert!(out.contains("at max (a recording replayed at"), "{out}");
     let prefix = lines
         .iter()
