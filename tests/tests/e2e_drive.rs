@@ -96,8 +96,10 @@ fn number_after(text: &str, key: &str) -> f64 {
         .unwrap_or_else(|| panic!("no number after {key:?} in:\n{text}"))
 }
 
-#[test]
-fn the_demo_runs_stops_cleanly_and_reports_its_accuracy() {
+/// Runs `ins demo` for 40 s of the urban drive at `speed` (fixed mode, seed 2) and checks
+/// what every run must give: exit 0, nothing left in shared memory, no problem, the accuracy
+/// within the demo's bounds. Returns the lines it printed.
+fn run_demo(speed: &str) -> Vec<String> {
     let mut demo = Proc::spawn(
         &program("ins"),
         &[
@@ -106,54 +108,7 @@ fn the_demo_runs_stops_cleanly_and_reports_its_accuracy() {
             "--duration",
             "40",
             "--speed",
-            "1",
-            "--mode",
-            "fixed",
-            "--seed",
-            "2",
-        ],
-        &[],
-    );
-    let lines = demo.all_lines();
-    let (status, err) = demo.wait();
-    let out = lines.join("\n");
-    assert!(status.success(), "ins demo: {status}\n{out}\n{err}");
-    let prefix = lines
-        .first()
-        .and_then(|l| l.rsplit("prefix ").next())
-        .unwrap()
-        .to_owned();
-    assert!(
-        out.contains(&format!("shared memory: nothing left of prefix {prefix}")),
-        "{out}"
-    );
-    assert_eq!(leftovers(&prefix), Vec::<std::path::PathBuf>::new());
-    // Plain lines once a second with the pose, then the summary.
-    assert!(
-        lines.iter().filter(|l| l.contains(" gnss=aided ")).count() >= 10,
-        "{out}"
-    );
-    let rms = number_after(&out, "horizontal error: RMS");
-    let max = number_after(&out, "m, max");
-    let heading = number_after(&out, "heading error: RMS");
-    eprintln!("demo: horizontal RMS {rms} m, max {max} m, heading RMS {heading} deg");
-    assert!(rms < DEMO_RMS_BOUND_M, "{out}");
-    assert!(max < DEMO_MAX_BOUND_M, "{out}");
-    assert!(heading < DEMO_HEADING_BOUND_DEG, "{out}");
-    assert!(!out.contains("problem:"), "{out}");
-}
-
-#[test]
-fn the_demo_at_max_speed_replays_a_recording_with_the_same_accuracy() {
-    let mut demo = Proc::spawn(
-        &program("ins"),
-        &[
-            "demo",
-            "--plain",
-            "--duration",
-            "40",
-            "--speed",
-            "max",
+            speed,
             "--mode",
             "fixed",
             "--seed",
@@ -166,9 +121,8 @@ fn the_demo_at_max_speed_replays_a_recording_with_the_same_accuracy() {
     let out = lines.join("\n");
     assert!(
         status.success(),
-        "ins demo --speed max: {status}\n{out}\n{err}"
+        "ins demo --speed {speed}: {status}\n{out}\n{err}"
     );
-    assert!(out.contains("at max (a recording replayed at"), "{out}");
     let prefix = lines
         .iter()
         .find(|l| l.starts_with("ins demo:"))
@@ -180,17 +134,37 @@ fn the_demo_at_max_speed_replays_a_recording_with_the_same_accuracy() {
         "{out}"
     );
     assert_eq!(leftovers(&prefix), Vec::<std::path::PathBuf>::new());
-    // The paper's board at 16 Hz for 40 s: a solution per sample once aligned, none lost by
-    // an overflowing queue.
-    let poses = number_after(&out, "poses received:");
-    let compared = number_after(&out, "truth (");
-    assert!(poses > 400.0 && compared > 300.0, "{out}");
     let rms = number_after(&out, "horizontal error: RMS");
     let max = number_after(&out, "m, max");
     let heading = number_after(&out, "heading error: RMS");
-    eprintln!("demo at max: horizontal RMS {rms} m, max {max} m, heading RMS {heading} deg");
+    eprintln!("demo at {speed}: horizontal RMS {rms} m, max {max} m, heading RMS {heading} deg");
     assert!(rms < DEMO_RMS_BOUND_M, "{out}");
     assert!(max < DEMO_MAX_BOUND_M, "{out}");
     assert!(heading < DEMO_HEADING_BOUND_DEG, "{out}");
     assert!(!out.contains("problem:"), "{out}");
+    lines
+}
+
+#[test]
+fn the_demo_runs_stops_cleanly_and_reports_its_accuracy() {
+    let lines = run_demo("1");
+    // Plain lines once a second with the pose, then the summary.
+    assert!(
+        lines.iter().filter(|l| l.contains(" gnss=aided ")).count() >= 10,
+        "{}",
+        lines.join("\n")
+    );
+}
+
+/// `--speed max`: the simulator writes a recording and acquisition replays it, with the
+/// accuracy of a paced run.
+#[test]
+fn the_demo_at_max_speed_replays_a_recording_with_the_same_accuracy() {
+    let lines = run_demo("max");
+    let out = lines.join("\n");
+    assert!(out.contains("at max (a recording replayed at"), "{out}");
+    // The paper's board at 16 Hz for 40 s: a solution per sample once aligned.
+    let poses = number_after(&out, "poses received:");
+    let compared = number_after(&out, "truth (");
+    assert!(poses > 400.0 && compared > 300.0, "{out}");
 }
