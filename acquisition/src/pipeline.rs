@@ -252,7 +252,7 @@ impl Pipeline {
             ..
         } = self;
         fixes.poll_timed(now_ns, |fix, delay_ns| {
-            state.fix(fix, delay_ns, mapping, sink)
+            state.fix(fix, delay_ns, mapping, sink);
         });
     }
 
