@@ -49,11 +49,11 @@ enum Command {
         /// Simulated seconds.
         #[arg(long, default_value_t = 240.0)]
         duration: f64,
-        /// Pace: a factor of real time, or `max`. Up to about 4 the estimator keeps up with
-        /// the pace of the fixes; at 10 it currently does not align (see docs/deploy.md).
-        /// `max` has ins-sim write a recording and ins-acquisition replay it with its
-        /// simulated receive times, at 4000 board samples a second (the estimator keeps up,
-        /// and the times are right whatever the pace).
+        /// Pace: a factor of real time, or `max`. Live on the pseudo-terminals up to 10 or so
+        /// (the urban drive's accuracy is that of real time). `max` has ins-sim write a
+        /// recording and ins-acquisition replay it with its simulated receive times, at 4000
+        /// board samples a second (the paper's 16 Hz board at 250x): the chain keeps up, and
+        /// the times are right whatever the pace.
         #[arg(long, default_value = "2")]
         speed: String,
         /// What the primary filters estimate, written into the configuration's `[filter] mode`:
