@@ -21,6 +21,7 @@ use ins_publisher::store::PublisherHealth;
 use crate::binaries::{self, ACQUISITION, ESTIMATOR, PUBLISHER, SIM};
 use crate::child::{ChildProcess, Program, Stopped, describe};
 use crate::demo_config::{self, DemoSettings, PLACEHOLDER_PORTS};
+use crate::demo_replay::{ReadySocket, max_replay_factor, wait_for_recording};
 use crate::shm;
 use crate::view::{self, ChannelInfo, Snapshot};
 
@@ -29,26 +30,9 @@ pub const STOP_TIMEOUT: Duration = Duration::from_secs(5);
 /// The simulator waits up to 5 s for the readers to drain the lines: a little more for it.
 const SIM_STOP_TIMEOUT: Duration = Duration::from_secs(8);
 /// Longest wait for the processes to come up (slow debug builds on a loaded machine).
-const START_TIMEOUT: Duration = Duration::from_secs(60);
+pub(crate) const START_TIMEOUT: Duration = Duration::from_secs(60);
 /// After the scenario's end, poses still in flight are taken until none came for this long.
 const TAIL_QUIET: Duration = Duration::from_secs(1);
-/// Longest wait for the simulator to write the recording of a `--speed max` run.
-const RECORDING_TIMEOUT: Duration = Duration::from_secs(600);
-/// Board samples per second of host time that a `--speed max` replay feeds the chain: what the
-/// estimator and the publisher keep up with on a loaded two-core machine, so that no queue
-/// overflows (a live run at `--speed 10` of the 200 Hz configuration is 2 000 a second).
-pub const MAX_REPLAY_SAMPLES_PER_S: f64 = 4_000.0;
-
-/// The replay factor for `--speed max`: [`MAX_REPLAY_SAMPLES_PER_S`] at `sample_rate_hz`,
-/// never below real time.
-pub fn max_replay_factor(sample_rate_hz: f64) -> f64 {
-    if sample_rate_hz.is_finite() && sample_rate_hz > 0.0 {
-        (MAX_REPLAY_SAMPLES_PER_S / sample_rate_hz).max(1.0)
-    } else {
-        1.0
-    }
-}
-
 /// How the view is drawn.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum ViewMode {
@@ -334,7 +318,11 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
     if let Some(r) = &ready {
         // The estimator must subscribe before the replay starts: the raw samples have no
         // history for a late subscriber.
-        r.wait_for(processes.daemon.len(), &mut processes, stop)?;
+        r.wait_for(
+            processes.daemon.len(),
+            || daemon_failure(&mut processes),
+            stop,
+        )?;
     }
     let pace = if replay {
         format!("max (a recording replayed at {replay_factor:.0}x)")
@@ -427,7 +415,7 @@ fn log_file(dir: &Path, name: &str) -> anyhow::Result<Stdio> {
     Ok(Stdio::from(file))
 }
 
-fn log_tail(dir: &Path, name: &str) -> String {
+pub(crate) fn log_tail(dir: &Path, name: &str) -> String {
     let text = std::fs::read_to_string(dir.join(format!("{name}.log"))).unwrap_or_default();
     let lines: Vec<&str> = text.lines().collect();
     lines[lines.len().saturating_sub(5)..].join("\n")
@@ -468,73 +456,6 @@ fn read_pty_paths(sim: &mut ChildProcess, dir: &Path) -> anyhow::Result<(String,
     match (dsp, gnss) {
         (Some(d), Some(g)) => Ok((d, g)),
         _ => bail!("ins-sim did not print its pseudo-terminals"),
-    }
-}
-
-/// Waits for the simulator to have written its recording (it ends by itself).
-fn wait_for_recording(sim: &mut ChildProcess, dir: &Path, stop: &AtomicBool) -> anyhow::Result<()> {
-    let started = Instant::now();
-    loop {
-        if let Some(status) = sim.try_wait()? {
-            if status.success() {
-                return Ok(());
-            }
-            bail!(
-                "ins-sim ended with {}; its log ends:\n{}",
-                describe(status),
-                log_tail(dir, SIM)
-            );
-        }
-        if stop.load(Ordering::Relaxed) || started.elapsed() > RECORDING_TIMEOUT {
-            let _ = sim.stop(STOP_TIMEOUT);
-            bail!("the simulation was stopped before its recording was written");
-        }
-        std::thread::sleep(Duration::from_millis(20));
-    }
-}
-
-/// systemd's readiness protocol without systemd: a datagram socket given to the processes as
-/// `NOTIFY_SOCKET`, on which each says `READY=1` once its services are up.
-struct ReadySocket {
-    socket: std::os::unix::net::UnixDatagram,
-    path: PathBuf,
-}
-
-impl ReadySocket {
-    fn bind(dir: &Path) -> anyhow::Result<Self> {
-        let path = dir.join("notify.sock");
-        let socket = std::os::unix::net::UnixDatagram::bind(&path)
-            .with_context(|| format!("cannot bind {}", path.display()))?;
-        socket.set_read_timeout(Some(Duration::from_millis(100)))?;
-        Ok(Self { socket, path })
-    }
-
-    /// Waits for `count` `READY=1`, while no process has ended.
-    fn wait_for(
-        &self,
-        count: usize,
-        processes: &mut Processes,
-        stop: &AtomicBool,
-    ) -> anyhow::Result<()> {
-        let started = Instant::now();
-        let mut ready = 0;
-        let mut buf = [0_u8; 256];
-        while ready < count {
-            if let Ok(n) = self.socket.recv(&mut buf) {
-                let text = String::from_utf8_lossy(&buf[..n]);
-                ready += text.lines().filter(|l| *l == "READY=1").count();
-            }
-            if let Some(f) = daemon_failure(processes) {
-                bail!("{f}");
-            }
-            if stop.load(Ordering::Relaxed) {
-                return Ok(());
-            }
-            if started.elapsed() > START_TIMEOUT {
-                bail!("the processes were not ready within {START_TIMEOUT:?}");
-            }
-        }
-        Ok(())
     }
 }
 

@@ -1,5 +1,5 @@
 //! The launcher `ins` and what an installation needs (`deploy/`): the demonstration
-//! ([`demo`]), supervision of the three processes ([`supervisor`]), the configuration check
+//! ([`demo`], [`demo_replay`] for `--speed max`), supervision of the three processes ([`supervisor`]), the configuration check
 //! ([`check`]), and the pieces they share: finding the programs ([`binaries`]), child
 //! processes stopped cleanly ([`child`]), restart delays ([`backoff`]), what a prefix leaves
 //! in shared memory ([`shm`]) and the terminal view ([`view`]).
@@ -13,6 +13,7 @@ pub mod check;
 pub mod child;
 pub mod demo;
 pub mod demo_config;
+pub mod demo_replay;
 pub mod shm;
 pub mod supervisor;
 pub mod view;
