@@ -102,3 +102,18 @@ impl ReadySocket {
         Ok(())
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_replay_factor_holds_the_sample_rate() {
+        assert_eq!(max_replay_factor(16.0), 250.0);
+        assert_eq!(max_replay_factor(200.0), 20.0);
+        // A board faster than the budget is replayed at real time, never slower.
+        assert_eq!(max_replay_factor(10_000.0), 1.0);
+        assert_eq!(max_replay_factor(0.0), 1.0);
+        assert_eq!(max_replay_factor(f64::NAN), 1.0);
+    }
+}
