@@ -94,11 +94,11 @@ impl Default for ImuFigures {
         Self {
             arw_deg_per_sqrt_h: 0.3,
             vrw_mps_per_sqrt_h: 0.1,
-            gyro_bias_std_deg_per_h: 20.0,
+            gyro_bias_std_deg_per_h: 30.0,
             accel_bias_std_mgal: 2000.0,
             gyro_scale_std_ppm: 1000.0,
             accel_scale_std_ppm: 1000.0,
-            correlation_time_h: 1.0,
+            correlation_time_h: 0.25,
         }
     }
 }

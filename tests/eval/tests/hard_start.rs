@@ -160,11 +160,33 @@ struct Figures {
     aided_rms_m: f64,
     /// Largest horizontal error within 10 s after each outage's end (3 fixes + a margin), m.
     after_outage_m: f64,
-    /// Largest horizontal error at the end of an outage, m.
+    /// Largest horizontal error at the end of an outage (the last epoch before the first fix
+    /// after it), m.
     outage_end_m: f64,
 }
 
+/// The simulated unit's own figures, as a user who knows them would write them.
+const KNOWN_FIGURES: &str = "\
+[imu]
+arw_deg_per_sqrt_h = 0.3
+vrw_mps_per_sqrt_h = 0.1
+gyro_bias_std_deg_per_h = 15.0
+accel_bias_std_mgal = 98.0
+gyro_scale_std_ppm = 500.0
+accel_scale_std_ppm = 500.0
+correlation_time_h = 0.0556
+[initial_std]
+gyro_bias_deg_per_h = 1800.0
+accel_bias_mgal = 19600.0
+gyro_scale_ppm = 2000.0
+accel_scale_ppm = 2000.0
+";
+
 fn run(seed: u64, mode: FilterMode) -> Figures {
+    run_with(seed, mode, &KfginsConfig::default())
+}
+
+fn run_with(seed: u64, mode: FilterMode, config: &KfginsConfig) -> Figures {
     let drive = drive(seed);
     let imu = imu_text(&drive);
     let gnss = gnss_text(&drive, seed);
@@ -173,7 +195,7 @@ fn run(seed: u64, mode: FilterMode) -> Figures {
     let report = kfgins::run(
         imu.as_bytes(),
         gnss.as_bytes(),
-        &KfginsConfig::default(),
+        config,
         mode,
         &mut nav,
         Some(&mut csv),
@@ -222,7 +244,7 @@ fn run(seed: u64, mode: FilterMode) -> Figures {
             }
         }
         for (_, end) in OUTAGES {
-            if (t_s - end).abs() < PERIOD_S / 2.0 {
+            if t_s < end && t_s > end - 1.5 * PERIOD_S {
                 figures.outage_end_m = figures.outage_end_m.max(error_m);
             }
             if t_s > end + 5.0 && t_s < end + 10.0 {
@@ -259,11 +281,28 @@ fn check(figures: &Figures) {
 }
 
 #[test]
-fn no_configuration_default_mode() {
+fn no_configuration_the_papers_cascade() {
     check(&run(1, FilterMode::OffsetAndSensitivity));
 }
 
 #[test]
 fn no_configuration_joint_mode() {
     check(&run(2, FilterMode::Joint));
+}
+
+#[test]
+fn no_configuration_is_within_half_again_of_the_configured_run() {
+    // `ins-eval kfgins`'s default mode on six-axis files.
+    let mode = FilterMode::Joint;
+    let known = KfginsConfig::from_toml_str(KNOWN_FIGURES).unwrap();
+    let configured = run_with(3, mode, &known);
+    let unconfigured = run(3, mode);
+    check(&configured);
+    check(&unconfigured);
+    assert!(
+        unconfigured.aided_rms_m <= 1.5 * configured.aided_rms_m,
+        "without configuration {} m, configured {} m",
+        unconfigured.aided_rms_m,
+        configured.aided_rms_m
+    );
 }

@@ -54,8 +54,9 @@ enum Command {
         #[arg(long)]
         config: Option<PathBuf>,
         /// fixed, offset, offset+sensitivity (the paper's cascade: primary filters per axis
-        /// in physical units) or joint (the navigation filter estimates the sensor errors).
-        #[arg(long, default_value = "offset+sensitivity", value_parser = parse_mode)]
+        /// in physical units) or joint (the navigation filter estimates the sensor errors;
+        /// the default here: on six-axis data it measures best, docs/decisions.md).
+        #[arg(long, default_value = "joint", value_parser = parse_mode)]
         mode: FilterMode,
     },
     /// A recording (`ins-acquisition --record`, `ins-sim --recording`) through the
