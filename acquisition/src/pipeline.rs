@@ -99,6 +99,8 @@ pub struct PipelineCounters {
     pub unmapped_samples: u64,
     /// Times the clock mapping restarted (reset, jump, host gap).
     pub clock_restarts: u64,
+    /// NMEA sentences accepted from the GNSS port's backlog and not made into fixes.
+    pub backlog_sentences: u64,
 }
 
 /// Something worth one log line, reported by [`Pipeline::take_notice`].
@@ -176,6 +178,18 @@ impl Pipeline {
             ..
         } = self;
         decoder.feed(bytes, |event| state.event(event, rx_ns, mapping, sink));
+    }
+
+    /// Bytes the GNSS port already held when it was opened: read and counted by the NMEA
+    /// reader, but no fix is made of them (`backlog_sentences`): a fix of unknown age
+    /// stamped with its receive time would be fused as if it were current.
+    pub fn gnss_backlog(&mut self, bytes: &[u8]) {
+        let Self { nmea, state, .. } = self;
+        nmea.push_lines(bytes, |_, result| {
+            if result.is_ok() {
+                state.counters.backlog_sentences += 1;
+            }
+        });
     }
 
     /// The DSP port closed (end of file, unplugged): a partial frame can never complete.
@@ -378,19 +392,7 @@ impl SampleState {
             Event::Frame {
                 frame: Frame::BoardInfo(info),
                 ..
-            } => {
-                // Each BOARD_INFO has its own seq; a change of anything else is news.
-                let same = self.board_info.is_some_and(|old| {
-                    BoardInfo {
-                        seq: info.seq,
-                        ..old
-                    } == info
-                });
-                if !same {
-                    self.notice(Notice::BoardInfo(info));
-                }
-                self.board_info = Some(info);
-            }
+            } => self.board_info(info),
             Event::Lost { .. } => self.pending_status |= RAW_STATUS_GAP_BEFORE,
             Event::Reset { .. } => {
                 mapping.board_reset();
@@ -406,6 +408,20 @@ impl SampleState {
             } => {}
             Event::Rejected { .. } => self.pending_status |= RAW_STATUS_GAP_BEFORE,
         }
+    }
+
+    fn board_info(&mut self, info: BoardInfo) {
+        // Each BOARD_INFO has its own seq; a change of anything else is news.
+        let same = self.board_info.is_some_and(|old| {
+            BoardInfo {
+                seq: info.seq,
+                ..old
+            } == info
+        });
+        if !same {
+            self.notice(Notice::BoardInfo(info));
+        }
+        self.board_info = Some(info);
     }
 
     fn sample(

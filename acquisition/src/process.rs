@@ -24,6 +24,7 @@ use ins_messages::{
 use ins_wire::recording::{RecordingHeader, RecordingReader, RecordingWriter, Stream};
 use serialport::TTYPort;
 
+use crate::backlog::{BacklogGate, Verdict};
 use crate::gpsd::{GpsdReader, WATCH_COMMAND};
 use crate::link::{Link, LinkChange, LinkState, LinkTiming};
 use crate::pipeline::{Notice, Pipeline, PipelineConfig, Sink, dsp_rejections};
@@ -36,6 +37,8 @@ const TICK_NS: u64 = 50_000_000;
 const HEALTH_PERIOD_NS: u64 = 1_000_000_000;
 /// Bytes taken per read.
 const READ_BUFFER: usize = 4096;
+/// Most of a port's backlog drained at an opening (a pseudo-terminal holds up to 64 KiB).
+const BACKLOG_MAX_BYTES: usize = 1 << 20;
 /// A GNSS input without data for this long is stale (a receiver sends at 1 Hz at least).
 const GNSS_STALL_NS: u64 = 3_000_000_000;
 /// The DSP port is stalled after ten sample periods, but not under this.
@@ -383,6 +386,8 @@ struct SerialInput {
     baud: u32,
     port: Option<TTYPort>,
     link: Link,
+    /// Opened and not yet drained of what it held before ([`SerialInput::drain_backlog`]).
+    backlog_due: bool,
 }
 
 impl SerialInput {
@@ -393,6 +398,7 @@ impl SerialInput {
             baud,
             port: None,
             link: Link::new(timing, now),
+            backlog_due: false,
         }
     }
 
@@ -415,6 +421,7 @@ impl SerialInput {
         match opened {
             Ok(port) => {
                 self.port = Some(port);
+                self.backlog_due = true;
                 let change = self.link.opened(now);
                 log_change(self.what, &self.path, change, None);
             }
@@ -430,6 +437,38 @@ impl SerialInput {
         match self.fd() {
             Some(fd) => read_fd(fd, buf, revents),
             None => ReadOutcome::Nothing,
+        }
+    }
+
+    /// Once after an opening: reads what the port already held (sent while nothing read it:
+    /// acquisition down or restarting, of unknown age) and hands it to `take`; stops when
+    /// the port has nothing more at once, or after `BACKLOG_MAX_BYTES` (a writer faster than
+    /// this reader). A read error is left for the next ordinary read to report.
+    fn drain_backlog(&mut self, buf: &mut [u8], now: u64, mut take: impl FnMut(&[u8])) {
+        if !std::mem::take(&mut self.backlog_due) {
+            return;
+        }
+        let Some(fd) = self.fd() else { return };
+        let mut total = 0_usize;
+        while total < BACKLOG_MAX_BYTES {
+            // SAFETY: `buf` is valid for `buf.len()` bytes; `fd` is the open, non-blocking
+            // descriptor of `self.port`.
+            let n = unsafe { libc::read(fd, buf.as_mut_ptr().cast(), buf.len()) };
+            let Ok(n) = usize::try_from(n) else { break };
+            if n == 0 {
+                break;
+            }
+            take(buf.get(..n).unwrap_or_default());
+            total = total.saturating_add(n);
+        }
+        if total > 0 {
+            let _ = self.link.received(total, now);
+            tracing::info!(
+                "{} {}: opened with {total} bytes already buffered: read, not published, \
+                 their time of validity is unknown",
+                self.what,
+                self.path
+            );
         }
     }
 
@@ -461,6 +500,14 @@ fn open_error(path: &str, e: serialport::Error) -> std::io::Error {
         Err(lookup) if lookup.raw_os_error().is_some() => lookup,
         _ => std::io::Error::from(e),
     }
+}
+
+/// Bytes the port holds ready to read (`FIONREAD`); 0 when unknown.
+fn bytes_waiting(fd: RawFd) -> i32 {
+    let mut n: libc::c_int = 0;
+    // SAFETY: FIONREAD writes one c_int through the pointer, valid for the call.
+    let rc = unsafe { libc::ioctl(fd, libc::FIONREAD, &mut n) };
+    if rc < 0 { 0 } else { n }
 }
 
 fn set_nonblocking(fd: RawFd) -> std::io::Result<()> {
@@ -634,6 +681,46 @@ struct Live {
     gnss: GnssInput,
     recorder: Option<Recorder>,
     summary: Summary,
+    gate: BacklogGate,
+}
+
+/// The outputs behind the DSP port's backlog gate.
+struct Gated<'a> {
+    outputs: &'a mut Outputs,
+    gate: &'a mut BacklogGate,
+    what: &'static str,
+}
+
+impl Sink for Gated<'_> {
+    fn raw(&mut self, sample: &RawImuSample) {
+        let mut sample = *sample;
+        match self.gate.pass(&mut sample) {
+            Verdict::Hold => {}
+            Verdict::Pass => self.outputs.raw(&sample),
+            Verdict::Opened { held, timed_out } => {
+                if timed_out {
+                    tracing::warn!(
+                        "{}: samples still come faster than real time {} s after the opening; \
+                         publishing them",
+                        self.what,
+                        crate::backlog::MAX_HOLD_NS / 1_000_000_000
+                    );
+                }
+                if held > 0 {
+                    tracing::info!(
+                        "{}: {held} backlog samples not published (they came faster than \
+                         real time after the opening: old, of unknown time)",
+                        self.what
+                    );
+                }
+                self.outputs.raw(&sample);
+            }
+        }
+    }
+
+    fn fix(&mut self, fix: &GnssFix) {
+        self.outputs.fix(fix);
+    }
 }
 
 impl Live {
@@ -692,6 +779,7 @@ impl Live {
             gnss,
             recorder,
             summary: Summary::default(),
+            gate: BacklogGate::default(),
         })
     }
 
@@ -707,6 +795,7 @@ impl Live {
             let now = monotonic_now_ns();
             self.dsp.try_open(now);
             self.gnss.try_open(now);
+            self.drain_backlogs(&mut buf, now, pipeline);
             let mut fds = [
                 libc::pollfd {
                     fd: self.dsp.fd().unwrap_or(-1),
@@ -763,6 +852,21 @@ impl Live {
         Ok(())
     }
 
+    /// After an opening: when the DSP port already holds bytes, its backlog gate is armed
+    /// ([`BacklogGate`]); the GNSS
+    /// port's backlog is drained (NMEA at 1 Hz fits in what a port holds at once) and read
+    /// without making fixes ([`Pipeline::gnss_backlog`]). Neither backlog is recorded.
+    fn drain_backlogs(&mut self, buf: &mut [u8], now: u64, pipeline: &mut Pipeline) {
+        if std::mem::take(&mut self.dsp.backlog_due)
+            && self.dsp.fd().is_some_and(|fd| bytes_waiting(fd) > 0)
+        {
+            self.gate.arm();
+        }
+        if let GnssInput::Serial(s) = &mut self.gnss {
+            s.drain_backlog(buf, now, |bytes| pipeline.gnss_backlog(bytes));
+        }
+    }
+
     fn read_dsp(
         &mut self,
         buf: &mut [u8],
@@ -776,7 +880,12 @@ impl Live {
                 if let Some(recorder) = &mut self.recorder {
                     recorder.chunk(Stream::Dsp, rx, bytes);
                 }
-                pipeline.dsp(bytes, rx, outputs);
+                let mut gated = Gated {
+                    outputs,
+                    gate: &mut self.gate,
+                    what: self.dsp.what,
+                };
+                pipeline.dsp(bytes, rx, &mut gated);
                 if let Some(change) = self.dsp.link.received(n, rx) {
                     log_change(self.dsp.what, &self.dsp.path, change, None);
                 }

@@ -33,8 +33,9 @@ use ins_messages::{
     GNSS_VALID_UTC_DATE, GNSS_VALID_UTC_TIME, GnssFix, MAX_CHANNELS, MESSAGE_KIND_ESTIMATOR_HEALTH,
     MESSAGE_KIND_NAV_SOLUTION, MessageHeader, NAV_STATUS_ALIGNED, NAV_STATUS_DEAD_RECKONING,
     NAV_STATUS_DEGRADED, NAV_STATUS_GNSS_AIDED, NAV_STATUS_HEADING_VALID,
-    NAV_STATUS_POSITION_VALID, NAV_STATUS_STANDSTILL, NAV_STATUS_UTC_VALID, NavSolution,
-    RAW_STATUS_AFTER_RESET, RawImuSample,
+    NAV_STATUS_POSITION_VALID, NAV_STATUS_STANDSTILL, NAV_STATUS_TIME_LEARNING,
+    NAV_STATUS_UTC_VALID, NavSolution, RAW_STATUS_AFTER_RESET, RAW_STATUS_TIME_MAPPING_VALID,
+    RawImuSample,
 };
 use nalgebra::Vector3;
 use thiserror::Error;
@@ -378,6 +379,10 @@ impl EstimatorPipeline {
         let mut status_bits = nav_status(solution.status);
         if utc_unix_ns.is_some() {
             status_bits |= NAV_STATUS_UTC_VALID;
+        }
+        // Its host time is the sample's: approximate until acquisition's mapping is locked.
+        if !raw.header.has(RAW_STATUS_TIME_MAPPING_VALID) {
+            status_bits |= NAV_STATUS_TIME_LEARNING;
         }
         let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
         let mut offset_v = [0.0; MAX_CHANNELS];

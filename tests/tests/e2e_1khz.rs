@@ -107,8 +107,6 @@ fn no_sample_is_lost_at_1_khz() {
     });
     let est = est.unwrap();
     eprintln!("estimator health at the end: {est:?}");
-    // Every sample but the first, which only starts the navigator's timeline.
-    assert_eq!(est.samples_processed + 1, frames, "samples processed");
 
     // Every solution the publisher received came out as a pose at the consumer.
     let store_published = || {
@@ -150,6 +148,20 @@ fn no_sample_is_lost_at_1_khz() {
     drop(est_health);
     drop(node);
     let prefix = chain.prefix.clone();
-    chain.stop();
+    let logs = chain.stop();
+    // What the simulator wrote before acquisition opened its port is decoded but not
+    // published (its time of validity is unknown); acquisition logs how many samples.
+    let backlog: u64 = logs[0]
+        .lines()
+        .filter_map(|l| l.split_once(" backlog samples not published"))
+        .find_map(|(before, _)| before.rsplit(' ').next()?.parse().ok())
+        .unwrap_or(0);
+    eprintln!("{backlog} samples in the port's backlog at the opening");
+    // Every sample but the first, which only starts the navigator's timeline.
+    assert_eq!(
+        est.samples_processed + 1 + backlog,
+        frames,
+        "samples processed"
+    );
     assert_eq!(leftovers(&prefix), Vec::<std::path::PathBuf>::new());
 }

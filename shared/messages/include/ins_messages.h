@@ -166,6 +166,7 @@ typedef struct ins_gnss_fix {
 #define INS_NAV_STATUS_DEGRADED 0x00000020u       // reduced quality, use with care
 #define INS_NAV_STATUS_STANDSTILL 0x00000040u     // vehicle at rest
 #define INS_NAV_STATUS_UTC_VALID 0x00000080u      // utc_unix_ns valid
+#define INS_NAV_STATUS_TIME_LEARNING 0x00000100u  // host time approximate: time mapping learning
 /* estimator_mode */
 #define INS_ESTIMATOR_MODE_FIXED 0u              // nominal calibration, no primary filter
 #define INS_ESTIMATOR_MODE_OFFSET 1u             // offset estimated

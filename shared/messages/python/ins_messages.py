@@ -89,6 +89,7 @@ NAV_STATUS_DEAD_RECKONING = 1 << 4  # GNSS outage, inertial + constraints
 NAV_STATUS_DEGRADED = 1 << 5  # reduced quality, use with care
 NAV_STATUS_STANDSTILL = 1 << 6  # vehicle at rest
 NAV_STATUS_UTC_VALID = 1 << 7  # utc_unix_ns valid
+NAV_STATUS_TIME_LEARNING = 1 << 8  # host time approximate: time mapping learning
 
 ESTIMATOR_MODE_FIXED = 0  # nominal calibration, no primary filter
 ESTIMATOR_MODE_OFFSET = 1  # offset estimated

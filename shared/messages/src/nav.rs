@@ -34,6 +34,11 @@ shared_constants! {
     NAV_STATUS_STANDSTILL: u32 = 1 << 6;
     /// `header.status`: `utc_unix_ns` is valid.
     NAV_STATUS_UTC_VALID: u32 = 1 << 7;
+    /// `header.status`: the sample this solution was computed from had no locked board→host
+    /// time mapping (`RAW_STATUS_TIME_MAPPING_VALID` clear: acquisition just started or
+    /// restarted, or its mapping is re-learning): `header.host_time_ns` is approximate, so
+    /// an age computed from it is too.
+    NAV_STATUS_TIME_LEARNING: u32 = 1 << 8;
 
     /// `estimator_mode`: fixed calibration, nominal offset and sensitivity, no primary
     /// filter.
