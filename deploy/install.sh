@@ -29,10 +29,14 @@ for p in ins ins-acquisition ins-estimator ins-publisher ins-tap; do
     install -m 0755 "$release/$p" "$bindir/$p"
 done
 
-# 2. The user: ins, in the dialout group (serial ports), which the consumers share.
+# 2. The group ins (the consumers join it: usermod -aG ins USER) and the user ins, in it and
+#    in dialout (the serial ports; consumers are not in dialout).
+getent group ins >/dev/null 2>&1 || groupadd --system ins
 if ! id ins >/dev/null 2>&1; then
-    useradd --system --gid dialout --home-dir /var/lib/ins --no-create-home \
+    useradd --system --gid ins --groups dialout --home-dir /var/lib/ins --no-create-home \
         --shell /usr/sbin/nologin ins
+else
+    usermod --gid ins --append --groups dialout ins
 fi
 
 # 3. Configuration: the installation's, pointed at the installation's iceoryx2 file.
@@ -48,9 +52,12 @@ fi
     echo "install.sh: /etc/ins/ins.toml is not valid yet; fix it before starting" >&2
 }
 
-# 4. iceoryx2's root directory in /run, now and at every boot.
+# 4. iceoryx2's root directory in /run and /dev/shm for the group only, now and at every boot.
 install -m 0644 "$here/tmpfiles.d/ins.conf" /etc/tmpfiles.d/ins.conf
 systemd-tmpfiles --create /etc/tmpfiles.d/ins.conf
+if [ "$(stat -c %a /dev/shm)" != 1770 ] || [ "$(stat -c %G /dev/shm)" != ins ]; then
+    echo "install.sh: /dev/shm is not 1770 root:ins: every local user could read and write the pose" >&2
+fi
 
 # 5. udev: /dev/ins-dsp and the USB adapter's latency timer (edit the vendor/product first).
 install -m 0644 "$here/udev/99-ins.rules" /etc/udev/rules.d/99-ins.rules

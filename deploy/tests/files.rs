@@ -52,7 +52,8 @@ fn the_units_are_notify_with_a_watchdog_and_what_iceoryx2_needs() {
             ("Type", "notify"),
             ("Restart", "on-failure"),
             ("User", "ins"),
-            ("Group", "dialout"),
+            ("Group", "ins"),
+            ("UMask", "0007"),
             ("RemoveIPC", "no"),
             ("PrivateIPC", "no"),
             ("NoNewPrivileges", "yes"),
@@ -73,6 +74,15 @@ fn the_units_are_notify_with_a_watchdog_and_what_iceoryx2_needs() {
             s.iter()
                 .any(|(k, v)| k == "ExecStart" && v.contains("--config /etc/ins/ins.toml")),
             "{unit}: ExecStart"
+        );
+    }
+    // The ports' group is the daemon's alone, not the consumers'.
+    for unit in ["ins-acquisition.service", "ins-publisher.service"] {
+        let s = settings(&read(&format!("systemd/{unit}")));
+        assert!(
+            s.iter()
+                .any(|(k, v)| k == "SupplementaryGroups" && v == "dialout"),
+            "{unit}: SupplementaryGroups=dialout"
         );
     }
     let acq = settings(&read("systemd/ins-acquisition.service"));
@@ -118,4 +128,24 @@ fn systemd_analyze_verify_accepts_the_units() {
         .filter(|l| !l.contains("is not executable") && !l.trim().is_empty())
         .collect();
     assert!(problems.is_empty(), "systemd-analyze verify:\n{text}");
+}
+
+#[test]
+fn only_the_group_reaches_shared_memory_and_iceoryx2_s_root() {
+    let lines: Vec<Vec<String>> = read("tmpfiles.d/ins.conf")
+        .lines()
+        .filter(|l| !l.trim_start().starts_with('#') && !l.trim().is_empty())
+        .map(|l| l.split_whitespace().map(str::to_owned).collect())
+        .collect();
+    let has = |want: &[&str]| {
+        lines
+            .iter()
+            .any(|l| l.len() >= want.len() && l[..want.len()] == *want)
+    };
+    assert!(has(&["d", "/run/ins", "2770", "ins", "ins"]), "{lines:?}");
+    assert!(
+        has(&["d", "/run/ins/iceoryx2", "2770", "ins", "ins"]),
+        "{lines:?}"
+    );
+    assert!(has(&["z", "/dev/shm", "1770", "root", "ins"]), "{lines:?}");
 }
