@@ -151,11 +151,7 @@ fn no_sample_is_lost_at_1_khz() {
     let logs = chain.stop();
     // What the simulator wrote before acquisition opened its port is decoded but not
     // published (its time of validity is unknown); acquisition logs how many samples.
-    let backlog: u64 = logs[0]
-        .lines()
-        .filter_map(|l| l.split_once(" backlog samples not published"))
-        .find_map(|(before, _)| before.rsplit(' ').next()?.parse().ok())
-        .unwrap_or(0);
+    let backlog: u64 = backlog_held(&logs[0]).unwrap_or(0);
     eprintln!("{backlog} samples in the port's backlog at the opening");
     // Every sample but the first, which only starts the navigator's timeline.
     assert_eq!(

@@ -110,11 +110,8 @@ fn a_restarted_acquisition_publishes_nothing_old_as_new() {
         worst_ns as f64 / 1e6
     );
     // The restarted acquisition found the pile-up and dropped it (else the test proved nothing).
-    let backlog: u64 = logs[0]
-        .lines()
-        .filter_map(|l| l.split_once(" backlog samples not published"))
-        .find_map(|(before, _)| before.rsplit(' ').next()?.parse().ok())
-        .unwrap_or_else(|| panic!("no backlog reported:\n{}", logs[0]));
+    let backlog: u64 =
+        backlog_held(&logs[0]).unwrap_or_else(|| panic!("no backlog reported:\n{}", logs[0]));
     assert!(backlog > 200, "{backlog} backlog samples");
     assert_eq!(seen.stats.missed, 0, "{:?}", seen.stats);
     assert_eq!(seen.stats.rejected, 0);

@@ -389,3 +389,11 @@ pub fn feed(chunks: &[Chunk], dsp: &mut impl std::io::Write, gnss: &mut impl std
         line.write_all(&c.bytes).unwrap();
     }
 }
+
+/// Samples acquisition held back at its port's opening (its log line "N backlog samples not
+/// published"; docs/acquisition.md), if it says so.
+pub fn backlog_held(log: &str) -> Option<u64> {
+    log.lines()
+        .filter_map(|l| l.split_once(" backlog samples not published"))
+        .find_map(|(before, _)| before.rsplit(' ').next()?.parse().ok())
+}
