@@ -129,9 +129,17 @@ impl Simulation {
             duration_s.is_finite() && duration_s > 0.0,
             "the duration must be a positive number of seconds, got {duration_s}"
         );
-        let trajectory = Trajectory::new(&scenario, config.mounting().vehicle_from_body_matrix())
-            .map_err(|e| anyhow::anyhow!("scenario {}: {e}", scenario.name))?;
-        let sensors = SensorArray::new(&config, seed);
+        let trajectory = Trajectory::with_seed(
+            &scenario,
+            config.mounting().vehicle_from_body_matrix(),
+            seed,
+        )
+        .map_err(|e| anyhow::anyhow!("scenario {}: {e}", scenario.name))?;
+        let sensors = SensorArray::with_turn_on(&config, seed, &scenario.realism.imu);
+        let mut gnss = gnss;
+        if let Some(params) = gnss.as_mut() {
+            scenario.realism.gnss.apply(params);
+        }
         let board = Board::new(BoardParams::from_config(&config))
             .map_err(|e| anyhow::anyhow!("board: {e}"))?;
         let dsp_baud = f64::from(config.board().baud);

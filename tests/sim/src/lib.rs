@@ -13,6 +13,7 @@ pub mod engine;
 pub mod faults;
 pub mod gnss;
 pub mod output;
+pub mod realism;
 pub mod scenario;
 pub mod sensors;
 pub mod trajectory;

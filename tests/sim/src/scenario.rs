@@ -20,8 +20,21 @@ use std::path::{Path, PathBuf};
 use ins_config::MountingConfig;
 use serde::Deserialize;
 
+use crate::realism::{self, Realism};
+
+pub mod hard;
+
 /// The built-in scenarios, by the name [`Scenario::builtin`] takes.
-const BUILTIN_NAMES: [&str; 4] = ["static", "turntable", "scale-train", "urban"];
+const BUILTIN_NAMES: [&str; 8] = [
+    "static",
+    "turntable",
+    "scale-train",
+    "urban",
+    "urban-hard",
+    "hard-rest",
+    "hard-moving",
+    "consumer-drive",
+];
 
 /// A motion file larger than this is refused unread: no real one comes near it.
 pub const MAX_FILE_BYTES: usize = 1 << 20;
@@ -91,6 +104,9 @@ pub struct Scenario {
     /// `[mounting]` for this scenario; `None` keeps the installation's. The turntable has
     /// [`turntable_mounting`] (also a `[turntable]` file without a `[mounting]` of its own).
     pub mounting: Option<MountingConfig>,
+    /// Roll, sideslip, lever arm, vibration, sample jitter, turn-on sensor errors and the
+    /// receiver's error profile ([`Realism`]); all off by default.
+    pub realism: Realism,
 }
 
 /// Start of the run.
@@ -240,7 +256,7 @@ impl ScenarioError {
         }
     }
 
-    fn invalid(key: impl Into<String>, message: impl Into<String>) -> Self {
+    pub(crate) fn invalid(key: impl Into<String>, message: impl Into<String>) -> Self {
         Self::Invalid {
             key: key.into(),
             message: message.into(),
@@ -413,6 +429,10 @@ impl Scenario {
             "turntable" => Some(turntable_scenario(50.0, 0.2)),
             "scale-train" => Some(scale_train_scenario()),
             "urban" => Some(urban_scenario()),
+            "urban-hard" => Some(hard::urban_hard()),
+            "hard-rest" => Some(hard::hard_drive(false)),
+            "hard-moving" => Some(hard::hard_drive(true)),
+            "consumer-drive" => Some(hard::consumer_drive()),
             _ => None,
         }
     }
@@ -539,6 +559,8 @@ impl Scenario {
             check("mounting.pitch_deg", m.pitch_deg, -90.0, 90.0)?;
             check("mounting.yaw_deg", m.yaw_deg, -180.0, 180.0)?;
         }
+        self.realism
+            .validate(matches!(self.motion.platform, Platform::Vehicle))?;
         self.validate_windows()
     }
 
@@ -889,6 +911,14 @@ struct FileScenario {
     outage: Vec<FileWindow>,
     #[serde(default)]
     multipath: Vec<FileMultipath>,
+    #[serde(default)]
+    vehicle: realism::FileVehicle,
+    #[serde(default)]
+    vibration: realism::FileVibration,
+    #[serde(default)]
+    imu: realism::FileImu,
+    #[serde(default)]
+    gnss: realism::FileGnss,
 }
 
 #[derive(Debug, Deserialize)]
@@ -1069,6 +1099,7 @@ impl FileScenario {
             },
             // A turntable without its own [mounting] gets the bench's: body x at the axis.
             mounting: self.mounting.or(on_turntable.then(turntable_mounting)),
+            realism: realism::from_file(self.vehicle, self.vibration, self.imu, self.gnss),
         })
     }
 }
@@ -1094,6 +1125,7 @@ fn static_scenario() -> Scenario {
         multipath: Vec::new(),
         temperature: TemperatureProfile::default(),
         mounting: None,
+        realism: Realism::default(),
     }
 }
 
@@ -1120,6 +1152,7 @@ fn turntable_scenario(rate_dps: f64, radius_m: f64) -> Scenario {
         multipath: Vec::new(),
         temperature: TemperatureProfile::default(),
         mounting: Some(turntable_mounting()),
+        realism: Realism::default(),
     }
 }
 
@@ -1383,6 +1416,7 @@ fn scale_train_scenario() -> Scenario {
         multipath: Vec::new(),
         temperature: TemperatureProfile::default(),
         mounting: None,
+        realism: Realism::default(),
     }
 }
 
@@ -1523,6 +1557,7 @@ fn urban_scenario() -> Scenario {
             warmup_time_constant_s: 900.0,
         },
         mounting: None,
+        realism: Realism::default(),
     }
 }
 

@@ -20,6 +20,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use rand_distr::StandardNormal;
 
+use crate::realism::ImuEffects;
 use crate::truth::TruthState;
 
 /// Most channels a board carries (`PROTOCOL.md`: `n` is 1 to 16).
@@ -29,6 +30,8 @@ pub const MAX_CHANNELS: usize = ins_wire::frame::MAX_CHANNELS;
 /// generator seeded from the run's seed and this constant, so enabling GNSS or faults, or adding
 /// a channel, leaves every other channel's noise as it was.
 const SENSOR_COMPONENT: u64 = 0x5345_4E53_4F52_5321; // "SENSORS!"
+/// Generator stream of the turn-on errors.
+const TURN_ON_COMPONENT: u64 = 0x5455_524E_5F4F_4E21; // "TURN_ON!"
 
 /// A ChaCha8 generator for one component (`component`, a constant per module) and one of its
 /// streams (`stream`, e.g. a channel index), derived from the run's `seed`.
@@ -173,6 +176,17 @@ impl Drift {
         Self { model, value, rate }
     }
 
+    /// Starts in the model's stationary distribution (Gauss–Markov: its σ; random walk and
+    /// ramp: 0, the ramp's rate at a draw from its initial rate sigma): the in-run part of an
+    /// error whose turn-on part is a separate constant.
+    fn stationary(model: ProcessModel, rng: &mut ChaCha8Rng) -> Self {
+        let sigma = match model {
+            ProcessModel::GaussMarkov { sigma, .. } => sigma,
+            ProcessModel::RandomWalk { .. } | ProcessModel::RandomRamp { .. } => 0.0,
+        };
+        Self::new(model, sigma, rng)
+    }
+
     /// Advances by `dt_s` > 0 with the exact discrete-time equivalent of the continuous model.
     fn advance(&mut self, dt_s: f64, rng: &mut ChaCha8Rng) {
         match self.model {
@@ -235,6 +249,9 @@ enum Model {
         white_noise_sigma_v: f64,
         offset: Drift,
         sensitivity: Drift,
+        /// Constant turn-on offset (V) and sensitivity error (V per SI unit), on top of the
+        /// drifts ([`crate::realism::ImuEffects`]).
+        turn_on: (f64, f64),
     },
     Temperature {
         offset_v: f64,
@@ -253,19 +270,31 @@ struct ChannelSim {
 }
 
 impl ChannelSim {
-    fn new(role: &ChannelRole, sample_rate_hz: f64, mut rng: ChaCha8Rng) -> Self {
+    fn new(
+        role: &ChannelRole,
+        sample_rate_hz: f64,
+        mut rng: ChaCha8Rng,
+        turn_on: (Option<f64>, Option<f64>),
+    ) -> Self {
+        // A turn-on constant replaces the initial draw: the drift then starts stationary.
+        let drift = |model, initial_sigma, constant: Option<f64>, rng: &mut ChaCha8Rng| match constant {
+            Some(_) => Drift::stationary(model, rng),
+            None => Drift::new(model, initial_sigma, rng),
+        };
         let inertial = |quantity, c: &InertialChannel, rng: &mut ChaCha8Rng| Model::Inertial {
             quantity,
             axis_unit_body: c.axis_unit_body(),
             offset_nominal_v: c.offset_v,
             sensitivity_nominal_v_per_si: c.sensitivity_v_per_si,
             white_noise_sigma_v: c.white_noise_sigma_v(sample_rate_hz),
-            offset: Drift::new(c.offset_model_v, c.offset_initial_sigma_v, rng),
-            sensitivity: Drift::new(
+            offset: drift(c.offset_model_v, c.offset_initial_sigma_v, turn_on.0, rng),
+            sensitivity: drift(
                 c.sensitivity_model_v_per_si,
                 c.sensitivity_initial_sigma_v_per_si,
+                turn_on.1,
                 rng,
             ),
+            turn_on: (turn_on.0.unwrap_or(0.0), turn_on.1.unwrap_or(0.0)),
         };
         let model = match role {
             ChannelRole::Gyro(c) => inertial(Quantity::AngularRate, c, &mut rng),
@@ -305,14 +334,15 @@ impl ChannelSim {
                 white_noise_sigma_v,
                 offset,
                 sensitivity,
+                turn_on,
             } => {
                 let body = match quantity {
                     Quantity::AngularRate => &truth.rate_body_radps,
                     Quantity::SpecificForce => &truth.specific_force_body_mps2,
                 };
                 let x = dot(axis_unit_body, body);
-                let b = offset_nominal_v + offset.value;
-                let dk = sensitivity.value;
+                let b = offset_nominal_v + turn_on.0 + offset.value;
+                let dk = turn_on.1 + sensitivity.value;
                 // Paper eq. 4.4.
                 let volts = (sensitivity_nominal_v_per_si + dk) * x
                     + b
@@ -399,17 +429,50 @@ impl SensorArray {
     /// sensitivity drifts drawn from `seed`; the drift processes start at true time 0 s. The ADC
     /// is [`Adc::from_config`].
     pub fn new(config: &Config, seed: u64) -> Self {
+        Self::with_turn_on(config, seed, &ImuEffects::default())
+    }
+
+    /// [`SensorArray::new`] with constant turn-on biases and scale-factor errors per gyro and
+    /// accelerometer channel, their magnitudes uniform in `effects`' ranges and their signs
+    /// random, drawn from a stream of their own. Where a range is given (its upper end above
+    /// 0) the constant replaces the configured initial sigma's draw, and the drift starts in
+    /// its stationary distribution: the configuration's initial sigma is then the prior a
+    /// filter is given, the turn-on range what the part really does.
+    pub fn with_turn_on(config: &Config, seed: u64, effects: &ImuEffects) -> Self {
         let sample_rate_hz = config.board().sample_rate_hz();
+        let mut draws = component_rng(seed, TURN_ON_COMPONENT, 0);
+        let mut signed = |[lo, hi]: [f64; 2], k_nom: f64| {
+            let magnitude = lo + (hi - lo) * draws.random::<f64>();
+            let sign = if draws.random::<bool>() { 1.0 } else { -1.0 };
+            (hi > 0.0).then_some(sign * magnitude * k_nom)
+        };
         let channels: Vec<ChannelSim> = config
             .channels()
             .iter()
             .take(MAX_CHANNELS)
             .zip(0_u64..)
             .map(|(channel, stream)| {
+                let (bias, scale) = match &channel.role {
+                    ChannelRole::Gyro(_) => (
+                        effects.gyro_turn_on_bias_radps,
+                        effects.gyro_scale_error,
+                    ),
+                    ChannelRole::Accelerometer(_) => (
+                        effects.accel_turn_on_bias_mps2,
+                        effects.accel_scale_error,
+                    ),
+                    _ => ([0.0; 2], [0.0; 2]),
+                };
+                let k_nom = match &channel.role {
+                    ChannelRole::Gyro(c) | ChannelRole::Accelerometer(c) => c.sensitivity_v_per_si,
+                    _ => 0.0,
+                };
+                let turn_on = (signed(bias, k_nom), signed(scale, k_nom));
                 ChannelSim::new(
                     &channel.role,
                     sample_rate_hz,
                     component_rng(seed, SENSOR_COMPONENT, stream),
+                    turn_on,
                 )
             })
             .collect();

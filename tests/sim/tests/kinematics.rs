@@ -728,6 +728,47 @@ fn strapdown_check_fails_without_coriolis_or_earth_rate() {
     assert!(e.attitude_rad > 1e5 * ATTITUDE_BOUND_RAD, "{e:?}");
 }
 
+#[test]
+fn strapdown_reproduces_a_hard_drive_with_roll_lever_arm_and_vibration() {
+    // The hard drive's truth (roll, sideslip, lever arm, vibration, misaligned mounting) is
+    // still one motion: its rates and forces integrate back to it. Vibration at up to 62 Hz
+    // needs 0.5 ms steps.
+    let scenario = Scenario::builtin("hard-rest").unwrap();
+    let e = strapdown_errors(&scenario, 150.0, 0.0005, ALL_TERMS);
+    assert_reproduced(&e, "hard-rest");
+}
+
+#[test]
+fn hard_drive_rolls_in_turns_and_vibrates_at_rest() {
+    let scenario = Scenario::builtin("hard-rest").unwrap();
+    let mut t = Trajectory::with_seed(&scenario, IDENTITY, 4).unwrap();
+    let (mut peak_f, mut peak_w, mut mean_fz, mut n) = (0.0_f64, 0.0_f64, 0.0, 0.0);
+    let mut max_roll = 0.0_f64;
+    let mut max_grade = 0.0_f64;
+    for i in 1..=480_000 {
+        let s = t.advance_to(f64::from(i) * 1e-3);
+        if s.t_s < 20.0 {
+            // Parked, engine running: oscillation around gravity, no mean.
+            let f = s.specific_force_body_mps2;
+            peak_f = peak_f.max((f[2] + norm(f)).abs().max(f[0].abs()));
+            peak_w = peak_w.max(norm(s.rate_body_radps));
+            mean_fz += f[2];
+            n += 1.0;
+        }
+        max_roll = max_roll.max(s.roll_rad.abs());
+        max_grade = max_grade.max(s.pitch_rad.abs());
+    }
+    assert!(peak_f > 0.2 && peak_f < 1.0, "{peak_f}");
+    assert!(peak_w > 0.5 * DEG && peak_w < 3.0 * DEG, "{}", peak_w / DEG);
+    // The mean over 20 s is gravity (tilted by the 2-3 degree mounting) to a few mm/s².
+    let g = ins_sim::earth::gravity_ned_mps2(scenario.start.lat_rad, scenario.start.height_m)[2];
+    let tilt = (2.0 * DEG).cos() * (3.0 * DEG).cos();
+    assert!((mean_fz / n + g * tilt).abs() < 5e-3, "{}", mean_fz / n + g * tilt);
+    // Roll from the mounting (2 degrees) plus the body's lean in corners.
+    assert!(max_roll > 3.0 * DEG, "{}", max_roll / DEG);
+    assert!(max_grade > 4.0 * DEG, "{}", max_grade / DEG);
+}
+
 // ---------------------------------------------------------------------------------------------
 // Determinism.
 
@@ -1002,3 +1043,4 @@ proptest! {
         }
     }
 }
+
