@@ -14,6 +14,7 @@ use ins_estimator::setup::nominal_rates;
 use ins_estimator::strapdown::NavState;
 use ins_messages::MAX_CHANNELS;
 use ins_sim::gnss::{GnssParams, GnssReceiver};
+use ins_sim::realism::SampleClock;
 use ins_sim::scenario::Scenario;
 use ins_sim::sensors::{ChannelTruth, SensorArray};
 use ins_sim::trajectory::Trajectory;
@@ -60,16 +61,23 @@ pub struct Drive {
 /// Simulates `spec`.
 pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
     let config = &spec.config;
-    let mut trajectory =
-        Trajectory::new(&spec.scenario, config.mounting().vehicle_from_body_matrix())
-            .map_err(|e| anyhow::anyhow!("scenario {}: {e}", spec.scenario.name))?;
-    let mut sensors = SensorArray::new(config, spec.seed);
+    let realism = &spec.scenario.realism;
+    let mut trajectory = Trajectory::with_seed(
+        &spec.scenario,
+        config.mounting().vehicle_from_body_matrix(),
+        spec.seed,
+    )
+    .map_err(|e| anyhow::anyhow!("scenario {}: {e}", spec.scenario.name))?;
+    let mut sensors = SensorArray::with_turn_on(config, spec.seed, &realism.imu);
     let adc = sensors.adc();
-    let params = GnssParams::from_config(config.gnss());
+    let mut params = GnssParams::from_config(config.gnss());
+    realism.gnss.apply(&mut params);
+    let with_velocity = realism.gnss.velocity;
     let mut receiver =
         GnssReceiver::new(params, spec.seed).map_err(|e| anyhow::anyhow!("GNSS receiver: {e}"))?;
     let period_s = config.board().period_s();
     let steps = (spec.duration_s / period_s).floor() as usize;
+    let mut clock = SampleClock::new(period_s, realism.imu.interval_jitter, spec.seed);
     let mut drive = Drive {
         imu: Vec::with_capacity(steps + 1),
         truth: Vec::with_capacity(steps + 1),
@@ -81,8 +89,8 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
     };
     let mut chunks = Vec::new();
     let gyro_or_accel: Vec<(usize, u8)> = axis_bits(config);
-    for k in 0..=steps {
-        let t_s = k as f64 * period_s;
+    for _ in 0..=steps {
+        let t_s = clock.next_time_s();
         // Indoors there is no sky, as in the simulator's own command.
         while !spec.scenario.indoor && receiver.next_epoch_s() <= t_s {
             let epoch_s = receiver.next_epoch_s();
@@ -114,7 +122,7 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
                         )),
                     }),
                     // NMEA gives speed and course: no vertical velocity.
-                    velocity: Some(GnssVelocity {
+                    velocity: with_velocity.then_some(GnssVelocity {
                         vel_ned_mps: Vector3::new(v.x, v.y, 0.0),
                         has_down: false,
                         sigma_ned_mps: None,

@@ -12,6 +12,7 @@ pub mod earth;
 pub mod engine;
 pub mod faults;
 pub mod gnss;
+pub mod kfgins_out;
 pub mod output;
 pub mod realism;
 pub mod scenario;

@@ -35,11 +35,19 @@ Scenarios:
   turntable    the gyro test bench: 50 deg/s at a radius (no GNSS)
   scale-train  laps of a closed model-railway track (no GNSS)
   urban        a drive through town: stops, turns, hills, GNSS outages, multipath
+  urban-hard   urban with a real car's roll, sideslip, lever arm, vibration, sample jitter,
+               turn-on sensor errors, a misaligned mounting and random multipath
+  hard-rest    the robustness suite's 480 s drive (all of the above), starting at rest
+  hard-moving  the same, starting at 12 m/s
+  consumer-drive  issue 12's drive: 200 s standstill, 7 km of planar roads, turn-on biases,
+               position-only GNSS with 2 m / 4 m white errors (use with
+               deploy/config/consumer-mems-imu6-100hz.toml)
 
 Examples:
   ins-sim --scenario urban --duration 600 --seed 7 --out frames.bin --gnss-out gnss.nmea --truth truth.csv
   ins-sim --scenario urban --recording drive.insrec --faults ber=1e-6,drop=0.001,reset@300
   ins-sim --scenario static --pty --speed 10
+  ins-sim --scenario consumer-drive --config deploy/config/consumer-mems-imu6-100hz.toml --kfgins-out drive/
   ins-dump --json frames.bin | tail -1"
 )]
 struct Args {
@@ -112,6 +120,12 @@ struct Args {
     /// Turntable radius of the sensor block, m (turntable scenario).
     #[arg(long)]
     turntable_radius: Option<f64>,
+    /// Write the drive in KF-GINS's text formats into this directory instead of the byte
+    /// streams: imu.txt (t dθx dθy dθz dvx dvy dvz, rad, m/s, FRD), gnss.txt (t lat lon h σN σE
+    /// σD), gnss-vel.txt when the receiver reports velocity (13 columns: t lat lon h vN vE vD
+    /// σN σE σD σvN σvE σvD) and truth.nav (week t lat lon h vN vE vD roll pitch yaw, degrees).
+    #[arg(long, value_name = "DIR")]
+    kfgins_out: Option<PathBuf>,
     /// No progress bar.
     #[arg(long, short)]
     quiet: bool,
@@ -145,6 +159,25 @@ fn run() -> Result<()> {
     };
     let scenario = scenario(&args)?;
     let duration_s = args.duration.unwrap_or(scenario.duration_s);
+    if let Some(dir) = &args.kfgins_out {
+        let bar = progress_bar(&args, false, duration_s);
+        let written = ins_sim::kfgins_out::write(
+            dir,
+            &scenario,
+            &config,
+            duration_s,
+            args.seed,
+            |t_s| bar.set_position(t_s as u64),
+        )?;
+        bar.finish_and_clear();
+        tracing::info!(
+            imu_rows = written.rows.0,
+            gnss_rows = written.rows.1,
+            dir = %dir.display(),
+            "KF-GINS files written"
+        );
+        return Ok(());
+    }
     let gnss_wanted = if args.no_gnss {
         false
     } else {
