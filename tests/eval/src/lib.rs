@@ -10,3 +10,4 @@ pub mod modes;
 pub mod paper;
 pub mod plot;
 pub mod recording;
+pub mod suite;

@@ -39,6 +39,8 @@ pub struct EpochError {
     pub nees: [f64; 3],
     /// Status bits of the solution.
     pub status: u32,
+    /// Time since the last fused GNSS update, s (the solution's `dead_reckoning_s`).
+    pub dead_reckoning_s: f64,
     /// Estimated minus true sensor errors.
     pub sensor: SensorErrors,
     /// The filter's sigmas of the sensor errors (gyro bias, accelerometer bias, gyro scale,
@@ -101,6 +103,7 @@ pub fn epoch_error(
         claimed_heading_rad: solution.att_var_rad2.z.sqrt(),
         nees,
         status: solution.status,
+        dead_reckoning_s: solution.dead_reckoning_s,
         sensor: SensorErrors {
             gyro_bias_radps: solution.sensor.gyro_bias_radps - sensor_truth.gyro_bias_radps,
             accel_bias_mps2: solution.sensor.accel_bias_mps2 - sensor_truth.accel_bias_mps2,
@@ -118,7 +121,8 @@ pub struct Summary {
     pub aligned_at_s: Option<f64>,
     /// Epochs evaluated (heading valid).
     pub epochs: usize,
-    /// RMS horizontal position error while GNSS-aided, m.
+    /// RMS horizontal position error while GNSS-aided ([`is_aided`]: a fix fused within the
+    /// last [`AIDED_WITHIN_S`]), m.
     pub horizontal_rms_aided_m: f64,
     /// RMS of the horizontal sigma the filter claimed while aided, m.
     pub claimed_horizontal_rms_aided_m: f64,
@@ -146,6 +150,49 @@ pub struct Summary {
     pub nees_within_95: [f64; 3],
 }
 
+/// A solution counts as GNSS-aided when a fix was fused within this, s: a fix that arrived
+/// and was rejected does not make it aided.
+pub const AIDED_WITHIN_S: f64 = 2.0;
+
+/// Whether an epoch was GNSS-aided: the solution says so (`GNSS_AIDED`) and its last fused
+/// fix is at most [`AIDED_WITHIN_S`] old.
+pub fn is_aided(e: &EpochError) -> bool {
+    e.status & status::GNSS_AIDED != 0 && e.dead_reckoning_s <= AIDED_WITHIN_S
+}
+
+/// Counts frozen epochs: a solution whose position, velocity and attitude are identical to the
+/// previous one's while the vehicle moves, and whose status still claims a valid position.
+#[derive(Debug, Clone, Default)]
+pub struct FrozenCounter {
+    previous: Option<NavState>,
+    /// Frozen epochs so far.
+    pub frozen: u64,
+}
+
+/// The vehicle moves when its true speed is above this, m/s.
+pub const MOVING_MPS: f64 = 0.5;
+
+impl FrozenCounter {
+    /// Looks at the next solution, with the true speed at its instant.
+    pub fn add(&mut self, solution: &Solution, true_speed_mps: f64) {
+        let nav = solution.nav;
+        if let Some(prev) = &self.previous {
+            let same = prev.lat_rad == nav.lat_rad
+                && prev.lon_rad == nav.lon_rad
+                && prev.height_m == nav.height_m
+                && prev.vel_ned_mps == nav.vel_ned_mps
+                && prev.q_nav_from_body == nav.q_nav_from_body;
+            if same
+                && true_speed_mps > MOVING_MPS
+                && solution.status & status::POSITION_VALID != 0
+            {
+                self.frozen += 1;
+            }
+        }
+        self.previous = Some(nav);
+    }
+}
+
 /// Summarises epoch errors with the drive's outages.
 pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
     let aligned: Vec<&EpochError> = errors
@@ -153,8 +200,7 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
         .filter(|e| e.status & status::HEADING_VALID != 0)
         .collect();
     let horizontal = |e: &EpochError| e.pos_ned_m.x.hypot(e.pos_ned_m.y);
-    let in_outage = |t: f64| outages.iter().any(|&(a, b)| t > a && t < b);
-    let aided: Vec<&&EpochError> = aligned.iter().filter(|e| !in_outage(e.time_s)).collect();
+    let aided: Vec<&&EpochError> = aligned.iter().filter(|e| is_aided(e)).collect();
     let rms = |values: &mut dyn Iterator<Item = f64>| {
         let (sum, n) = values.fold((0.0, 0usize), |(s, n), v| (s + v * v, n + 1));
         if n == 0 {

@@ -140,6 +140,38 @@ prior and whether the filter calls dk observable. docs/paper-experiments.md expl
         #[arg(long)]
         plots: Option<PathBuf>,
     },
+    /// The robustness suite: simulated drives over a grid of profiles, a markdown table of
+    /// the median and worst figures per profile.
+    #[command(long_about = "The robustness suite: simulated drives (ins-eval sim) over a grid \
+of profiles, varied one at a time around the hard 480 s drive (roll, sideslip, lever arm, \
+vibration, sample jitter, turn-on errors up to 1 deg/s and 50 mg, a 2-3-4 degree mounting \
+misalignment, two 45 s outages, random multipath) with the six-axis MEMS IMU: sensor grade \
+(the paper's set, the six-axis MEMS, the consumer MEMS of issue 12), turn-on biases of 0.1 and \
+3 times the estimator's default sigmas, GNSS errors (white, correlated, multipath; with and \
+without velocity), start at rest or driving, with the installation's configuration or the \
+estimator's defaults (what `ins-eval kfgins` does without --config); and issue 12's drive.\n\n\
+Per profile, median / worst over the seeds: horizontal RMS while GNSS-aided (a fix fused \
+within 2 s), largest horizontal error in an outage, heading RMS, mean position NEES (3 is \
+consistent), time to align, filter resets, frozen epochs (a solution identical to the previous \
+one while the vehicle moves and the status claims a valid position). The worst is the figure \
+to improve.")]
+    Suite {
+        /// Seeds per profile.
+        #[arg(long, default_value_t = 10)]
+        seeds: u64,
+        /// First seed.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Drive length, s (default: each scenario's; 480 s, issue 12's drive about 700 s).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Worker threads.
+        #[arg(long, default_value_t = 2)]
+        threads: usize,
+        /// Only the profiles whose name contains this.
+        #[arg(long)]
+        only: Option<String>,
+    },
 }
 
 fn main() -> ExitCode {
@@ -188,6 +220,13 @@ fn main() -> ExitCode {
             &mode,
             errors_csv.as_deref(),
         ),
+        Command::Suite {
+            seeds,
+            seed,
+            duration,
+            threads,
+            only,
+        } => run_suite(seed..seed.saturating_add(seeds), duration, threads, only.as_deref()),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -438,6 +477,38 @@ fn run_sim(
     bar.finish_and_clear();
     println!();
     print!("{}", ins_eval::modes::side_by_side(&modes, &runs));
+    Ok(())
+}
+
+fn run_suite(
+    seeds: std::ops::Range<u64>,
+    duration_s: Option<f64>,
+    threads: usize,
+    only: Option<&str>,
+) -> anyhow::Result<()> {
+    use ins_eval::suite;
+    let profiles: Vec<suite::Profile> = suite::default_grid()
+        .into_iter()
+        .filter(|p| only.is_none_or(|o| p.name().contains(o)))
+        .collect();
+    anyhow::ensure!(!profiles.is_empty(), "no profile's name contains {only:?}");
+    let drives = profiles.len() as u64 * (seeds.end - seeds.start);
+    let bar = indicatif::ProgressBar::new(drives).with_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} drives, {elapsed} (eta {eta})")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    let started = std::time::Instant::now();
+    let outcomes = suite::run(&profiles, seeds.clone(), duration_s, threads, || bar.inc(1))?;
+    bar.finish_and_clear();
+    println!(
+        "{} profiles x seeds {}..{} ({} drives, {:.0} s on {threads} threads)\n",
+        profiles.len(),
+        seeds.start,
+        seeds.end - 1,
+        drives,
+        started.elapsed().as_secs_f64()
+    );
+    print!("{}", suite::table(&profiles, &outcomes));
     Ok(())
 }
 

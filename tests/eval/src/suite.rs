@@ -1,0 +1,447 @@
+//! The robustness suite: simulated drives over a grid of profiles (sensor grade, turn-on bias
+//! size, GNSS error profile, receiver with or without velocity, start at rest or driving,
+//! with the installation's configuration or the estimator's defaults), several seeds each,
+//! and per profile the median and the worst of the figures that say whether the estimator can
+//! be trusted: aided horizontal RMS, per-outage maximum, heading RMS, position NEES, time to
+//! align, resets and frozen epochs. The worst case is the figure to improve.
+
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicUsize, Ordering};
+
+use anyhow::Context as _;
+use ins_config::{Config, FilterMode};
+use ins_estimator::estimator::{Estimator, physical_values};
+use ins_estimator::setup::physical_channels;
+use ins_sim::realism::GnssProfile;
+use ins_sim::scenario::Scenario;
+
+use crate::drive::{Drive, DriveSpec, simulate};
+use crate::kfgins::KfginsConfig;
+use crate::metrics::{self, EpochError, FrozenCounter};
+
+/// The paper's sensor set (ADXL05 + Gyrostar, 16 Hz).
+const PAPER: &str = include_str!("../../../deploy/config/paper-adxl05-gyrostar-16hz.toml");
+/// A six-axis analog MEMS IMU at 200 Hz.
+const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
+/// Issue 12's consumer MEMS IMU at 100 Hz.
+const CONSUMER: &str = include_str!("../../../deploy/config/consumer-mems-imu6-100hz.toml");
+
+/// The sensors of a profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Grade {
+    /// `deploy/config/paper-adxl05-gyrostar-16hz.toml`.
+    Paper,
+    /// `deploy/config/mems-imu6-200hz.toml`.
+    Mems,
+    /// `deploy/config/consumer-mems-imu6-100hz.toml`.
+    Consumer,
+}
+
+impl Grade {
+    fn config(self) -> anyhow::Result<Config> {
+        let text = match self {
+            Self::Paper => PAPER,
+            Self::Mems => MEMS,
+            Self::Consumer => CONSUMER,
+        };
+        Config::from_toml_str(text).map_err(|e| anyhow::anyhow!("{self:?} configuration: {e}"))
+    }
+
+    fn name(self) -> &'static str {
+        match self {
+            Self::Paper => "paper",
+            Self::Mems => "mems6",
+            Self::Consumer => "consumer",
+        }
+    }
+}
+
+/// The receiver's errors of a profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Receiver {
+    /// The scenario's own (the hard drives: correlated errors and random multipath).
+    Scenario,
+    /// White errors only, 1.5 m horizontal, 3 m vertical.
+    White,
+    /// Gauss–Markov errors (1.5 m, 3 m, 60 s) with a tenth of white noise.
+    Correlated,
+    /// Correlated errors and a multipath jump of 10 to 50 m a minute on average.
+    Multipath,
+}
+
+/// One profile of the grid.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Profile {
+    /// Built-in scenario.
+    pub scenario: &'static str,
+    /// Sensors.
+    pub grade: Grade,
+    /// Turn-on biases as a multiple of the estimator's default bias sigmas (magnitudes
+    /// uniform in 0.5 to 1.5 times that, random signs); `None`: the scenario's.
+    pub bias_factor: Option<f64>,
+    /// GNSS error profile.
+    pub receiver: Receiver,
+    /// Whether the receiver reports velocity.
+    pub velocity: bool,
+    /// Whether the estimator gets the installation's configuration (else its defaults, as
+    /// `ins-eval kfgins` without `--config`).
+    pub configured: bool,
+}
+
+impl Profile {
+    /// A short name for the table.
+    pub fn name(&self) -> String {
+        let bias = self
+            .bias_factor
+            .map_or(String::new(), |f| format!(" bias×{f}"));
+        let receiver = match self.receiver {
+            Receiver::Scenario => "",
+            Receiver::White => " white",
+            Receiver::Correlated => " correlated",
+            Receiver::Multipath => " multipath",
+        };
+        format!(
+            "{} {}{bias}{receiver}{}{}",
+            self.scenario,
+            self.grade.name(),
+            if self.velocity { "" } else { " pos-only" },
+            if self.configured { "" } else { " defaults" },
+        )
+    }
+
+    /// The drive of `seed`, `duration_s` long (default: the scenario's).
+    pub fn spec(&self, seed: u64, duration_s: Option<f64>) -> anyhow::Result<DriveSpec> {
+        let mut scenario = Scenario::builtin(self.scenario)
+            .with_context(|| format!("no built-in scenario {}", self.scenario))?;
+        let gnss = &mut scenario.realism.gnss;
+        match self.receiver {
+            Receiver::Scenario => {}
+            Receiver::White => *gnss = GnssProfile::white(1.5, 3.0),
+            Receiver::Correlated => *gnss = GnssProfile::correlated(1.5, 3.0, 60.0),
+            Receiver::Multipath => {
+                *gnss = GnssProfile {
+                    multipath_per_hour: 60.0,
+                    ..GnssProfile::correlated(1.5, 3.0, 60.0)
+                };
+            }
+        }
+        // The white-only scenario of issue 12 keeps its own receiver unless asked otherwise.
+        gnss.velocity = gnss.velocity && self.velocity;
+        if let Some(f) = self.bias_factor {
+            let defaults = KfginsConfig::default();
+            let (g, a) = (
+                defaults.gyro_figures().offset_sigma,
+                defaults.accel_figures().offset_sigma,
+            );
+            let imu = &mut scenario.realism.imu;
+            imu.gyro_turn_on_bias_radps = [0.5 * f * g, 1.5 * f * g];
+            imu.accel_turn_on_bias_mps2 = [0.5 * f * a, 1.5 * f * a];
+        }
+        let duration_s = duration_s.unwrap_or(scenario.duration_s);
+        Ok(DriveSpec {
+            scenario,
+            config: self.grade.config()?,
+            duration_s,
+            seed,
+        })
+    }
+}
+
+/// The default grid: variations one at a time around the hard drive with the six-axis MEMS
+/// IMU, the consumer IMU on issue 12's drive, and the paper's sensor set.
+pub fn default_grid() -> Vec<Profile> {
+    let base = Profile {
+        scenario: "hard-rest",
+        grade: Grade::Mems,
+        bias_factor: None,
+        receiver: Receiver::Scenario,
+        velocity: true,
+        configured: true,
+    };
+    let consumer = Profile {
+        scenario: "consumer-drive",
+        grade: Grade::Consumer,
+        velocity: false,
+        ..base.clone()
+    };
+    let with = |f: &dyn Fn(&mut Profile)| {
+        let mut p = base.clone();
+        f(&mut p);
+        p
+    };
+    vec![
+        consumer.clone(),
+        Profile {
+            configured: false,
+            ..consumer
+        },
+        base.clone(),
+        with(&|p| p.configured = false),
+        with(&|p| p.grade = Grade::Paper),
+        with(&|p| p.grade = Grade::Consumer),
+        with(&|p| {
+            p.grade = Grade::Consumer;
+            p.configured = false;
+        }),
+        with(&|p| p.scenario = "hard-moving"),
+        with(&|p| {
+            p.scenario = "hard-moving";
+            p.configured = false;
+        }),
+        with(&|p| p.receiver = Receiver::White),
+        with(&|p| p.receiver = Receiver::Correlated),
+        with(&|p| p.receiver = Receiver::Multipath),
+        with(&|p| p.velocity = false),
+        with(&|p| p.bias_factor = Some(0.1)),
+        with(&|p| p.bias_factor = Some(3.0)),
+        with(&|p| {
+            p.bias_factor = Some(3.0);
+            p.configured = false;
+        }),
+    ]
+}
+
+/// Figures of one drive.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Outcome {
+    /// RMS horizontal error while GNSS-aided (a fix fused within 2 s), m.
+    pub aided_rms_m: f64,
+    /// Largest horizontal error within any outage, m.
+    pub outage_max_m: f64,
+    /// RMS heading error, degrees.
+    pub heading_rms_deg: f64,
+    /// Mean position NEES (3 is consistent).
+    pub nees_position: f64,
+    /// Time of the first solution with a heading, s (infinite: never).
+    pub align_s: f64,
+    /// Filter resets.
+    pub resets: u64,
+    /// Frozen epochs ([`FrozenCounter`]).
+    pub frozen: u64,
+}
+
+/// Runs one drive of `profile`.
+pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow::Result<Outcome> {
+    let spec = profile.spec(seed, duration_s)?;
+    let drive = simulate(&spec)?;
+    let config = &spec.config;
+    let (errors, frozen, resets) = if profile.configured {
+        let mut estimator = ins_estimator::setup::estimator(config, config.filter().mode)
+            .context("the GNSS gate probability must be in (0, 1)")?;
+        let mut errors = Vec::with_capacity(drive.imu.len());
+        let mut frozen = FrozenCounter::default();
+        metrics::replay(&mut estimator, &drive, |k, solution, _| {
+            record(&drive, k, &solution, &mut errors, &mut frozen);
+        });
+        let resets = estimator.navigator().counters().filter_resets;
+        (errors, frozen.frozen, resets)
+    } else {
+        run_with_defaults(&drive)?
+    };
+    let summary = metrics::summarise(&errors, &drive.outages);
+    Ok(Outcome {
+        aided_rms_m: summary.horizontal_rms_aided_m,
+        outage_max_m: summary
+            .outage_max_m
+            .iter()
+            .copied()
+            .fold(f64::NAN, f64::max),
+        heading_rms_deg: summary.heading_rms_rad.to_degrees(),
+        nees_position: summary.nees_mean[0],
+        align_s: summary.aligned_at_s.unwrap_or(f64::INFINITY),
+        resets,
+        frozen,
+    })
+}
+
+fn record(
+    drive: &Drive,
+    k: usize,
+    solution: &ins_estimator::navigator::Solution,
+    errors: &mut Vec<EpochError>,
+    frozen: &mut FrozenCounter,
+) {
+    let truth = &drive.truth[k];
+    let [vn, ve, vd] = truth.vel_ned_mps;
+    frozen.add(solution, (vn * vn + ve * ve + vd * vd).sqrt());
+    errors.push(metrics::epoch_error(
+        solution,
+        &metrics::truth_nav(truth),
+        &drive.sensor_truth[k],
+    ));
+}
+
+/// The estimator as `ins-eval kfgins` makes it without `--config`, on the drive's samples in
+/// physical units.
+fn run_with_defaults(drive: &Drive) -> anyhow::Result<(Vec<EpochError>, u64, u64)> {
+    let defaults = KfginsConfig::default();
+    let mut estimator = Estimator::new(
+        defaults.navigator_config(),
+        &physical_channels(&defaults.gyro_figures(), &defaults.accel_figures()),
+        FilterMode::OffsetAndSensitivity,
+    )
+    .context("the default GNSS gate probability must be in (0, 1)")?;
+    let mut errors = Vec::with_capacity(drive.imu.len());
+    let mut frozen = FrozenCounter::default();
+    let mut next_fix = 0;
+    let mut previous_s: Option<f64> = None;
+    for (k, sample) in drive.imu.iter().enumerate() {
+        while let Some(fix) = drive.gnss.get(next_fix) {
+            if fix.time_s > sample.time_s {
+                break;
+            }
+            estimator.push_gnss(*fix);
+            next_fix += 1;
+        }
+        let dt_s = previous_s.map_or(0.0, |t| sample.time_s - t);
+        previous_s = Some(sample.time_s);
+        let values = physical_values(&sample.data, dt_s);
+        estimator.push_sample(sample.time_s, &values, None, sample.saturated_mask);
+        if let Some(solution) = estimator.current_solution() {
+            record(drive, k, &solution, &mut errors, &mut frozen);
+        }
+    }
+    let resets = estimator.navigator().counters().filter_resets;
+    Ok((errors, frozen.frozen, resets))
+}
+
+/// Every profile's seeds, run on `threads` threads (jobs taken in order), with `progress`
+/// called after each drive; `outcomes[i]` holds profile i's seeds in order.
+pub fn run(
+    profiles: &[Profile],
+    seeds: std::ops::Range<u64>,
+    duration_s: Option<f64>,
+    threads: usize,
+    progress: impl Fn() + Sync,
+) -> anyhow::Result<Vec<Vec<Outcome>>> {
+    let jobs: Vec<(usize, u64)> = (0..profiles.len())
+        .flat_map(|p| seeds.clone().map(move |s| (p, s)))
+        .collect();
+    let next = AtomicUsize::new(0);
+    let results: Mutex<Vec<Option<anyhow::Result<Outcome>>>> =
+        Mutex::new((0..jobs.len()).map(|_| None).collect());
+    std::thread::scope(|scope| {
+        for i in 0..threads.max(1) {
+            let (jobs, next, results, progress) = (&jobs, &next, &results, &progress);
+            let worker = move || {
+                loop {
+                    let j = next.fetch_add(1, Ordering::Relaxed);
+                    let Some(&(p, seed)) = jobs.get(j) else {
+                        return;
+                    };
+                    let outcome = run_one(&profiles[p], seed, duration_s)
+                        .with_context(|| format!("{} seed {seed}", profiles[p].name()));
+                    if let Ok(mut r) = results.lock() {
+                        r[j] = Some(outcome);
+                    }
+                    progress();
+                }
+            };
+            if let Err(e) = std::thread::Builder::new()
+                .name(format!("suite-{i}"))
+                .spawn_scoped(scope, worker)
+            {
+                eprintln!("ins-eval suite: cannot start a worker thread: {e}");
+            }
+        }
+    });
+    let results = results
+        .into_inner()
+        .map_err(|_| anyhow::anyhow!("a suite worker panicked"))?;
+    let mut out: Vec<Vec<Outcome>> = vec![Vec::new(); profiles.len()];
+    for ((p, _), r) in jobs.iter().zip(results) {
+        let outcome = r.context("a drive was not run")??;
+        out[*p].push(outcome);
+    }
+    Ok(out)
+}
+
+/// Median and largest of finite values (NaN, NaN if none; a non-finite value makes the worst
+/// infinite: a drive that never aligned or diverged).
+pub fn median_and_worst(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
+    let mut v: Vec<f64> = values.into_iter().map(|x| if x.is_nan() { f64::INFINITY } else { x }).collect();
+    if v.is_empty() {
+        return (f64::NAN, f64::NAN);
+    }
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    let median = if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        0.5 * (v[n / 2 - 1] + v[n / 2])
+    };
+    (median, v[n - 1])
+}
+
+/// The suite's table in markdown: one row per profile, each figure as `median / worst`.
+pub fn table(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> String {
+    let mut out = String::from(
+        "| profile | seeds | aided hor. RMS, m | outage max, m | heading RMS, ° | pos. NEES | \
+         align, s | resets | frozen |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+    );
+    for (profile, runs) in profiles.iter().zip(outcomes) {
+        let cell = |f: &dyn Fn(&Outcome) -> f64, digits: usize| {
+            let (median, worst) = median_and_worst(runs.iter().map(f));
+            let show = |x: f64| {
+                if x.is_finite() {
+                    format!("{x:.digits$}")
+                } else if x.is_nan() {
+                    "–".to_owned()
+                } else {
+                    "∞".to_owned()
+                }
+            };
+            format!("{} / {}", show(median), show(worst))
+        };
+        out.push_str(&format!(
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            profile.name(),
+            runs.len(),
+            cell(&|o| o.aided_rms_m, 2),
+            cell(&|o| o.outage_max_m, 1),
+            cell(&|o| o.heading_rms_deg, 2),
+            cell(&|o| o.nees_position, 1),
+            cell(&|o| o.align_s, 1),
+            cell(&|o| o.resets as f64, 0),
+            cell(&|o| o.frozen as f64, 0),
+        ));
+    }
+    out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn median_and_worst_of_runs() {
+        assert_eq!(median_and_worst([3.0, 1.0, 2.0]), (2.0, 3.0));
+        assert_eq!(median_and_worst([4.0, 1.0, 2.0, 3.0]), (2.5, 4.0));
+        // A drive that never aligned is the worst one.
+        assert_eq!(median_and_worst([1.0, f64::INFINITY, 2.0]).1, f64::INFINITY);
+        assert_eq!(median_and_worst([1.0, f64::NAN]).1, f64::INFINITY);
+        assert!(median_and_worst([]).0.is_nan());
+    }
+
+    #[test]
+    fn the_grid_covers_what_it_must() {
+        let grid = default_grid();
+        for grade in [Grade::Paper, Grade::Mems, Grade::Consumer] {
+            assert!(grid.iter().any(|p| p.grade == grade));
+            grade.config().unwrap();
+        }
+        assert!(grid.iter().any(|p| !p.configured) && grid.iter().any(|p| p.configured));
+        assert!(grid.iter().any(|p| !p.velocity) && grid.iter().any(|p| p.velocity));
+        assert!(grid.iter().any(|p| p.scenario == "hard-moving"));
+        for r in [Receiver::White, Receiver::Correlated, Receiver::Multipath] {
+            assert!(grid.iter().any(|p| p.receiver == r));
+        }
+        let mut names: Vec<String> = grid.iter().map(Profile::name).collect();
+        names.sort();
+        names.dedup();
+        assert_eq!(names.len(), grid.len(), "names must tell the profiles apart");
+        for p in &grid {
+            p.spec(1, Some(10.0)).unwrap();
+        }
+    }
+}
