@@ -376,3 +376,71 @@ fn bad_options_are_refused_in_words() {
         assert!(stderr.contains(words), "{args:?}: {stderr}");
     }
 }
+
+#[test]
+fn kfgins_out_writes_the_four_files_in_their_layouts() {
+    let dir = Dir::new("kfgins");
+    let out = dir.path("kf");
+    let out_s = out.to_str().unwrap();
+    // The hard drive (jittered samples, vibration, lever arm) on the six-axis IMU, 20 s.
+    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/config/mems-imu6-200hz.toml");
+    run(&[
+        "--scenario",
+        "hard-rest",
+        "--config",
+        config,
+        "--duration",
+        "20",
+        "--kfgins-out",
+        out_s,
+    ]);
+    let read = |name: &str| std::fs::read_to_string(out.join(name)).unwrap();
+    let columns = |text: &str, n: usize| {
+        for line in text.lines() {
+            let values: Vec<f64> = line.split(' ').map(|v| v.parse().unwrap()).collect();
+            assert_eq!(values.len(), n, "{line}");
+            assert!(values.iter().all(|v| v.is_finite()), "{line}");
+        }
+        text.lines().count()
+    };
+    let imu = read("imu.txt");
+    let rows = columns(&imu, 7);
+    assert!((3_800..=4_300).contains(&rows), "{rows}");
+    // The stamps jitter (8 to 11 ms at 200 Hz's 5 ms: 4 to 5.5 ms) and only go forward.
+    let times: Vec<f64> = imu
+        .lines()
+        .map(|l| l.split(' ').next().unwrap().parse().unwrap())
+        .collect();
+    let steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
+    assert!(steps.iter().all(|d| (0.004 - 1e-9..=0.0055 + 1e-9).contains(d)));
+    assert!(steps.iter().any(|d| (d - 0.005).abs() > 2e-4));
+    // Parked, engine running: the z increment is about −g·dt, with vibration on top.
+    let dvz: Vec<f64> = imu
+        .lines()
+        .skip(1)
+        .take(1000)
+        .map(|l| l.split(' ').nth(6).unwrap().parse::<f64>().unwrap())
+        .collect();
+    let dt = steps[..1000].iter().sum::<f64>() / 1000.0;
+    let mean = dvz.iter().sum::<f64>() / dvz.len() as f64 / dt;
+    assert!((mean + 9.8).abs() < 0.7, "{mean}");
+    assert_eq!(columns(&read("truth.nav"), 11), rows);
+    let fixes = columns(&read("gnss.txt"), 7);
+    assert!((19..=21).contains(&fixes), "{fixes}");
+    assert_eq!(columns(&read("gnss-vel.txt"), 13), fixes);
+
+    // A position-only receiver writes no velocity file.
+    let out2 = dir.path("kf2");
+    run(&[
+        "--scenario",
+        "consumer-drive",
+        "--config",
+        concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/config/consumer-mems-imu6-100hz.toml"),
+        "--duration",
+        "5",
+        "--kfgins-out",
+        out2.to_str().unwrap(),
+    ]);
+    assert!(out2.join("gnss.txt").exists());
+    assert!(!out2.join("gnss-vel.txt").exists());
+}

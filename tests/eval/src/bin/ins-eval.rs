@@ -501,7 +501,7 @@ fn run_suite(
     let outcomes = suite::run(&profiles, seeds.clone(), duration_s, threads, || bar.inc(1))?;
     bar.finish_and_clear();
     println!(
-        "{} profiles x seeds {}..{} ({} drives, {:.0} s on {threads} threads)\n",
+        "{} profiles x seeds {} to {} ({} drives, {:.0} s on {threads} threads)\n",
         profiles.len(),
         seeds.start,
         seeds.end - 1,
