@@ -182,9 +182,7 @@ impl FrozenCounter {
                 && prev.height_m == nav.height_m
                 && prev.vel_ned_mps == nav.vel_ned_mps
                 && prev.q_nav_from_body == nav.q_nav_from_body;
-            if same
-                && true_speed_mps > MOVING_MPS
-                && solution.status & status::POSITION_VALID != 0
+            if same && true_speed_mps > MOVING_MPS && solution.status & status::POSITION_VALID != 0
             {
                 self.frozen += 1;
             }

@@ -359,7 +359,10 @@ pub fn run(
 /// Median and largest of finite values (NaN, NaN if none; a non-finite value makes the worst
 /// infinite: a drive that never aligned or diverged).
 pub fn median_and_worst(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
-    let mut v: Vec<f64> = values.into_iter().map(|x| if x.is_nan() { f64::INFINITY } else { x }).collect();
+    let mut v: Vec<f64> = values
+        .into_iter()
+        .map(|x| if x.is_nan() { f64::INFINITY } else { x })
+        .collect();
     if v.is_empty() {
         return (f64::NAN, f64::NAN);
     }
@@ -439,7 +442,11 @@ mod tests {
         let mut names: Vec<String> = grid.iter().map(Profile::name).collect();
         names.sort();
         names.dedup();
-        assert_eq!(names.len(), grid.len(), "names must tell the profiles apart");
+        assert_eq!(
+            names.len(),
+            grid.len(),
+            "names must tell the profiles apart"
+        );
         for p in &grid {
             p.spec(1, Some(10.0)).unwrap();
         }

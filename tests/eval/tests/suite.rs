@@ -45,8 +45,7 @@ fn kfgins_command_reads_the_simulators_files() {
         Config::from_toml_str(include_str!("../../../deploy/config/mems-imu6-200hz.toml")).unwrap();
     // 90 s of the hard drive: parked 30 s, then driving with its grades and corners.
     let scenario = Scenario::builtin("hard-rest").unwrap();
-    let written =
-        ins_sim::kfgins_out::write(&dir, &scenario, &config, 90.0, 3, |_| {}).unwrap();
+    let written = ins_sim::kfgins_out::write(&dir, &scenario, &config, 90.0, 3, |_| {}).unwrap();
     let out = dir.join("solution.nav");
     let run = Command::new(env!("CARGO_BIN_EXE_ins-eval"))
         .args(["kfgins", "--imu"])
@@ -73,7 +72,9 @@ fn kfgins_command_reads_the_simulators_files() {
         assert_eq!(fields.len(), 11, "{line}");
         let t: f64 = fields[1].parse().unwrap();
         assert!(
-            times.iter().any(|s| (s.parse::<f64>().unwrap() - t).abs() < 1e-6),
+            times
+                .iter()
+                .any(|s| (s.parse::<f64>().unwrap() - t).abs() < 1e-6),
             "{t}"
         );
     }

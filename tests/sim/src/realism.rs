@@ -508,7 +508,11 @@ impl Realism {
                 "roll, sideslip, lever arm and vibration apply to a vehicle, not a [turntable]",
             ));
         }
-        check_deg("vehicle.roll_deg_per_mps2", v.roll_per_lateral_accel_rad, 5.0)?;
+        check_deg(
+            "vehicle.roll_deg_per_mps2",
+            v.roll_per_lateral_accel_rad,
+            5.0,
+        )?;
         check_deg(
             "vehicle.sideslip_deg_per_mps2",
             v.sideslip_per_lateral_accel_rad,
@@ -519,7 +523,12 @@ impl Realism {
         }
         let b = &self.vibration;
         within("vibration.engine_hz", b.engine_hz, 0.0, 500.0)?;
-        within("vibration.engine_accel_mps2", b.engine_accel_mps2, 0.0, 50.0)?;
+        within(
+            "vibration.engine_accel_mps2",
+            b.engine_accel_mps2,
+            0.0,
+            50.0,
+        )?;
         within(
             "vibration.engine_rate_dps",
             b.engine_rate_radps.to_degrees(),
@@ -583,7 +592,12 @@ impl Realism {
         }
         within("gnss.multipath_per_hour", g.multipath_per_hour, 0.0, 3600.0)?;
         range("gnss.multipath_offset_m", g.multipath_offset_m, 0.0, 1000.0)?;
-        range("gnss.multipath_duration_s", g.multipath_duration_s, 0.001, 3600.0)
+        range(
+            "gnss.multipath_duration_s",
+            g.multipath_duration_s,
+            0.001,
+            3600.0,
+        )
     }
 }
 
@@ -707,5 +721,56 @@ mod tests {
             let h = j.offset_ned_m[0].hypot(j.offset_ned_m[1]);
             assert!((10.0..=50.0).contains(&h));
         }
+    }
+}
+
+#[cfg(test)]
+mod file_tests {
+    use crate::scenario::Scenario;
+
+    #[test]
+    fn file_sections_parse_and_errors_name_their_key() {
+        let text = "name = \"x\"\nduration_s = 10\n[vehicle]\nroll_deg_per_mps2 = 0.4\n\
+                    imu_lever_arm_m = [1.2, 0.0, -1.3]\n[vibration]\nengine_hz = 28\n\
+                    engine_accel_mps2 = 0.6\n[imu]\ninterval_jitter = [-0.2, 0.1]\n\
+                    gyro_turn_on_bias_dps = [0.25, 0.75]\naccel_turn_on_bias_mg = [10, 30]\n\
+                    [gnss]\nwhite_sigma_m = [2, 4]\nvelocity = false\n";
+        let s = Scenario::from_toml_str(text).unwrap();
+        let r = s.realism;
+        assert!((r.vehicle.roll_per_lateral_accel_rad - 0.4_f64.to_radians()).abs() < 1e-15);
+        assert_eq!(r.vehicle.imu_lever_arm_vehicle_m, [1.2, 0.0, -1.3]);
+        assert_eq!(r.vibration.road_band_hz, super::DEFAULT_ROAD_BAND_HZ);
+        assert!((r.imu.accel_turn_on_bias_mps2[1] - 30.0 * super::MG_MPS2).abs() < 1e-12);
+        assert_eq!(r.gnss.white_sigma_m, Some([2.0, 4.0]));
+        assert!(!r.gnss.velocity && r.moves_the_truth());
+        for (bad, key) in [
+            (
+                "[imu]\ninterval_jitter = [0.1, 0.2]\n",
+                "imu.interval_jitter",
+            ),
+            (
+                "[vehicle]\nroll_deg_per_mps2 = 90\n",
+                "vehicle.roll_deg_per_mps2",
+            ),
+            (
+                "[imu]\ngyro_turn_on_bias_dps = [2, 1]\n",
+                "imu.gyro_turn_on_bias_dps",
+            ),
+            (
+                "[gnss]\nmultipath_per_hour = -1\n",
+                "gnss.multipath_per_hour",
+            ),
+            ("[vibration]\nbogus = 1\n", "vibration.bogus"),
+        ] {
+            let e = Scenario::from_toml_str(&format!("name = \"x\"\nduration_s = 10\n{bad}"))
+                .unwrap_err();
+            assert_eq!(e.key(), key, "{bad}: {e}");
+        }
+        let turntable = "name = \"t\"\nduration_s = 10\n[turntable]\nradius_m = 0.2\n\
+                         [vehicle]\nroll_deg_per_mps2 = 0.4\n";
+        assert_eq!(
+            Scenario::from_toml_str(turntable).unwrap_err().key(),
+            "vehicle"
+        );
     }
 }

@@ -277,10 +277,11 @@ impl ChannelSim {
         turn_on: (Option<f64>, Option<f64>),
     ) -> Self {
         // A turn-on constant replaces the initial draw: the drift then starts stationary.
-        let drift = |model, initial_sigma, constant: Option<f64>, rng: &mut ChaCha8Rng| match constant {
-            Some(_) => Drift::stationary(model, rng),
-            None => Drift::new(model, initial_sigma, rng),
-        };
+        let drift =
+            |model, initial_sigma, constant: Option<f64>, rng: &mut ChaCha8Rng| match constant {
+                Some(_) => Drift::stationary(model, rng),
+                None => Drift::new(model, initial_sigma, rng),
+            };
         let inertial = |quantity, c: &InertialChannel, rng: &mut ChaCha8Rng| Model::Inertial {
             quantity,
             axis_unit_body: c.axis_unit_body(),
@@ -453,14 +454,12 @@ impl SensorArray {
             .zip(0_u64..)
             .map(|(channel, stream)| {
                 let (bias, scale) = match &channel.role {
-                    ChannelRole::Gyro(_) => (
-                        effects.gyro_turn_on_bias_radps,
-                        effects.gyro_scale_error,
-                    ),
-                    ChannelRole::Accelerometer(_) => (
-                        effects.accel_turn_on_bias_mps2,
-                        effects.accel_scale_error,
-                    ),
+                    ChannelRole::Gyro(_) => {
+                        (effects.gyro_turn_on_bias_radps, effects.gyro_scale_error)
+                    }
+                    ChannelRole::Accelerometer(_) => {
+                        (effects.accel_turn_on_bias_mps2, effects.accel_scale_error)
+                    }
                     _ => ([0.0; 2], [0.0; 2]),
                 };
                 let k_nom = match &channel.role {

@@ -429,7 +429,10 @@ impl Trajectory {
             phi_dd - rd * sp - r * theta_d * cp,
             theta_dd * cf - theta_d * phi_d * sf + rd * sf * cp + r * phi_d * cf * cp
                 - r * theta_d * sf * sp,
-            rd * cf * cp - r * phi_d * sf * cp - r * theta_d * cf * sp - theta_dd * sf
+            rd * cf * cp
+                - r * phi_d * sf * cp
+                - r * theta_d * cf * sp
+                - theta_dd * sf
                 - theta_d * phi_d * cf,
         );
         VehicleMotion {
@@ -450,7 +453,9 @@ impl Trajectory {
     fn truth_with_effects(&self, t_s: f64) -> TruthState {
         let k = self.kinematics(&self.phase, t_s);
         let m = self.vehicle_motion(&self.phase, &k, t_s);
-        let vib = self.vibration.at(t_s, k.speed_mps, k.speed_rate_mps2, k.speed_jerk_mps3);
+        let vib = self
+            .vibration
+            .at(t_s, k.speed_mps, k.speed_rate_mps2, k.speed_jerk_mps3);
         let dr = Vector3::from(vib.displacement_m);
         let p = self.lever_arm_vehicle_m + dr;
         let p_d = Vector3::from(vib.velocity_mps);
@@ -459,7 +464,9 @@ impl Trajectory {
         let c = m.nav_from_vehicle;
         let vel_ned = m.vel_ned + c * (w.cross(&p) + p_d);
         let accel_ned = m.accel_ned
-            + c * (m.rate_nv_vehicle_dot.cross(&p) + w.cross(&w.cross(&p)) + 2.0 * w.cross(&p_d)
+            + c * (m.rate_nv_vehicle_dot.cross(&p)
+                + w.cross(&w.cross(&p))
+                + 2.0 * w.cross(&p_d)
                 + p_dd);
         let [ax, ay, az] = vib.angle_rad;
         let [axd, ayd, azd] = vib.angle_rate_radps;
@@ -472,8 +479,8 @@ impl Trajectory {
             azd * cx * cy - ayd * sx,
         );
         let nav_from_body = c * vehicle_from_mount * self.vehicle_from_body;
-        let rate_nb_body = self.vehicle_from_body.inverse()
-            * (vehicle_from_mount.inverse() * w + rate_vm_mount);
+        let rate_nb_body =
+            self.vehicle_from_body.inverse() * (vehicle_from_mount.inverse() * w + rate_vm_mount);
         // The vibration's displacement, in closed form on top of the integrated position.
         let offset = c * dr;
         let (lat0, h0) = (self.lat_rad, self.height_m);
@@ -482,7 +489,15 @@ impl Trajectory {
             self.lon_rad + offset.y / ((earth::transverse_radius_m(lat0) + h0) * lat0.cos()),
         );
         let h = h0 - offset.z;
-        self.assemble(t_s, &k, (lat, lon, h), vel_ned, accel_ned, nav_from_body, rate_nb_body)
+        self.assemble(
+            t_s,
+            &k,
+            (lat, lon, h),
+            vel_ned,
+            accel_ned,
+            nav_from_body,
+            rate_nb_body,
+        )
     }
 
     /// The full truth at `t_s`, which lies in the current phase, at the current position.
@@ -510,7 +525,15 @@ impl Trajectory {
         );
         let rate_nb_body = self.vehicle_from_body.inverse() * rate_nv_vehicle;
         let position = (self.lat_rad, self.lon_rad, self.height_m);
-        self.assemble(t_s, &k, position, vel_ned, accel_ned, nav_from_body, rate_nb_body)
+        self.assemble(
+            t_s,
+            &k,
+            position,
+            vel_ned,
+            accel_ned,
+            nav_from_body,
+            rate_nb_body,
+        )
     }
 
     /// The truth from the IMU's position (lat, lon rad, h m), NED velocity and acceleration,

@@ -383,7 +383,10 @@ fn kfgins_out_writes_the_four_files_in_their_layouts() {
     let out = dir.path("kf");
     let out_s = out.to_str().unwrap();
     // The hard drive (jittered samples, vibration, lever arm) on the six-axis IMU, 20 s.
-    let config = concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/config/mems-imu6-200hz.toml");
+    let config = concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/../../deploy/config/mems-imu6-200hz.toml"
+    );
     run(&[
         "--scenario",
         "hard-rest",
@@ -412,7 +415,11 @@ fn kfgins_out_writes_the_four_files_in_their_layouts() {
         .map(|l| l.split(' ').next().unwrap().parse().unwrap())
         .collect();
     let steps: Vec<f64> = times.windows(2).map(|w| w[1] - w[0]).collect();
-    assert!(steps.iter().all(|d| (0.004 - 1e-9..=0.0055 + 1e-9).contains(d)));
+    assert!(
+        steps
+            .iter()
+            .all(|d| (0.004 - 1e-9..=0.0055 + 1e-9).contains(d))
+    );
     assert!(steps.iter().any(|d| (d - 0.005).abs() > 2e-4));
     // Parked, engine running: the z increment is about −g·dt, with vibration on top.
     let dvz: Vec<f64> = imu
@@ -435,7 +442,10 @@ fn kfgins_out_writes_the_four_files_in_their_layouts() {
         "--scenario",
         "consumer-drive",
         "--config",
-        concat!(env!("CARGO_MANIFEST_DIR"), "/../../deploy/config/consumer-mems-imu6-100hz.toml"),
+        concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/../../deploy/config/consumer-mems-imu6-100hz.toml"
+        ),
         "--duration",
         "5",
         "--kfgins-out",

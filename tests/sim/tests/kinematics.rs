@@ -763,7 +763,11 @@ fn hard_drive_rolls_in_turns_and_vibrates_at_rest() {
     // The mean over 20 s is gravity (tilted by the 2-3 degree mounting) to a few mm/s².
     let g = ins_sim::earth::gravity_ned_mps2(scenario.start.lat_rad, scenario.start.height_m)[2];
     let tilt = (2.0 * DEG).cos() * (3.0 * DEG).cos();
-    assert!((mean_fz / n + g * tilt).abs() < 5e-3, "{}", mean_fz / n + g * tilt);
+    assert!(
+        (mean_fz / n + g * tilt).abs() < 5e-3,
+        "{}",
+        mean_fz / n + g * tilt
+    );
     // Roll from the mounting (2 degrees) plus the body's lean in corners.
     assert!(max_roll > 3.0 * DEG, "{}", max_roll / DEG);
     assert!(max_grade > 4.0 * DEG, "{}", max_grade / DEG);
@@ -1043,4 +1047,3 @@ proptest! {
         }
     }
 }
-

@@ -142,7 +142,8 @@ prior and whether the filter calls dk observable. docs/paper-experiments.md expl
     },
     /// The robustness suite: simulated drives over a grid of profiles, a markdown table of
     /// the median and worst figures per profile.
-    #[command(long_about = "The robustness suite: simulated drives (ins-eval sim) over a grid \
+    #[command(
+        long_about = "The robustness suite: simulated drives (ins-eval sim) over a grid \
 of profiles, varied one at a time around the hard 480 s drive (roll, sideslip, lever arm, \
 vibration, sample jitter, turn-on errors up to 1 deg/s and 50 mg, a 2-3-4 degree mounting \
 misalignment, two 45 s outages, random multipath) with the six-axis MEMS IMU: sensor grade \
@@ -154,7 +155,8 @@ Per profile, median / worst over the seeds: horizontal RMS while GNSS-aided (a f
 within 2 s), largest horizontal error in an outage, heading RMS, mean position NEES (3 is \
 consistent), time to align, filter resets, frozen epochs (a solution identical to the previous \
 one while the vehicle moves and the status claims a valid position). The worst is the figure \
-to improve.")]
+to improve."
+    )]
     Suite {
         /// Seeds per profile.
         #[arg(long, default_value_t = 10)]
@@ -226,7 +228,12 @@ fn main() -> ExitCode {
             duration,
             threads,
             only,
-        } => run_suite(seed..seed.saturating_add(seeds), duration, threads, only.as_deref()),
+        } => run_suite(
+            seed..seed.saturating_add(seeds),
+            duration,
+            threads,
+            only.as_deref(),
+        ),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -494,8 +501,10 @@ fn run_suite(
     anyhow::ensure!(!profiles.is_empty(), "no profile's name contains {only:?}");
     let drives = profiles.len() as u64 * (seeds.end - seeds.start);
     let bar = indicatif::ProgressBar::new(drives).with_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} drives, {elapsed} (eta {eta})")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+        indicatif::ProgressStyle::with_template(
+            "{bar:40} {pos}/{len} drives, {elapsed} (eta {eta})",
+        )
+        .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
     );
     let started = std::time::Instant::now();
     let outcomes = suite::run(&profiles, seeds.clone(), duration_s, threads, || bar.inc(1))?;

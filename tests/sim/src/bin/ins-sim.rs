@@ -161,14 +161,10 @@ fn run() -> Result<()> {
     let duration_s = args.duration.unwrap_or(scenario.duration_s);
     if let Some(dir) = &args.kfgins_out {
         let bar = progress_bar(&args, false, duration_s);
-        let written = ins_sim::kfgins_out::write(
-            dir,
-            &scenario,
-            &config,
-            duration_s,
-            args.seed,
-            |t_s| bar.set_position(t_s as u64),
-        )?;
+        let written =
+            ins_sim::kfgins_out::write(dir, &scenario, &config, duration_s, args.seed, |t_s| {
+                bar.set_position(t_s as u64)
+            })?;
         bar.finish_and_clear();
         tracing::info!(
             imu_rows = written.rows.0,

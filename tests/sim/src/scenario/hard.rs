@@ -6,7 +6,7 @@ use std::f64::consts::FRAC_PI_2;
 use ins_config::MountingConfig;
 
 use super::{
-    MultipathEvent, Motion, Platform, Route, Scenario, StartPoint, TemperatureProfile, TimeWindow,
+    Motion, MultipathEvent, Platform, Route, Scenario, StartPoint, TemperatureProfile, TimeWindow,
 };
 use crate::realism::{
     DEFAULT_ROAD_BAND_HZ, GnssProfile, ImuEffects, Realism, VehicleEffects, Vibration,
