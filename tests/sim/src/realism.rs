@@ -645,13 +645,13 @@ mod tests {
             hi = hi.max(t - last);
             last = t;
         }
-        assert!(lo >= 0.008 - 1e-12 && lo < 0.0081, "{lo}");
-        assert!(hi <= 0.011 + 1e-12 && hi > 0.0109, "{hi}");
+        assert!((0.008 - 1e-12..0.0081).contains(&lo), "{lo}");
+        assert!((0.0109..=0.011 + 1e-12).contains(&hi), "{hi}");
         // Mean interval 10 ms: the clock wanders like a random walk, √N·σ ≈ 0.3 s here.
         assert!((last - 1000.0).abs() < 2.0, "{last}");
         let mut regular = SampleClock::new(0.005, [0.0, 0.0], 3);
         for k in 0..10 {
-            assert_eq!(regular.next_time_s(), k as f64 * 0.005);
+            assert_eq!(regular.next_time_s(), f64::from(k) * 0.005);
         }
     }
 
@@ -670,7 +670,7 @@ mod tests {
         let mut sum = [0.0; 6];
         let mut peak = [0.0_f64; 6];
         for i in 0..n {
-            let s = model.at(i as f64 * 1e-4, 0.0, 0.0, 0.0);
+            let s = model.at(f64::from(i) * 1e-4, 0.0, 0.0, 0.0);
             for k in 0..3 {
                 sum[k] += s.accel_mps2[k];
                 sum[k + 3] += s.angle_rate_radps[k];
@@ -680,7 +680,7 @@ mod tests {
         }
         // Over 10 s the mean is tiny against the peak: an oscillation, not a bias.
         for k in 0..6 {
-            assert!((sum[k] / n as f64).abs() < 0.01 * peak[k], "axis {k}");
+            assert!((sum[k] / f64::from(n)).abs() < 0.01 * peak[k], "axis {k}");
         }
         assert!(peak[2] <= 0.6 + 1e-9 && peak[2] > 0.4, "{}", peak[2]);
         assert!(peak[5] <= 1.3_f64.to_radians() + 1e-9);

@@ -163,7 +163,7 @@ fn run() -> Result<()> {
         let bar = progress_bar(&args, false, duration_s);
         let written =
             ins_sim::kfgins_out::write(dir, &scenario, &config, duration_s, args.seed, |t_s| {
-                bar.set_position(t_s as u64)
+                bar.set_position(t_s as u64);
             })?;
         bar.finish_and_clear();
         tracing::info!(
