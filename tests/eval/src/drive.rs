@@ -92,43 +92,41 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
     for _ in 0..=steps {
         let t_s = clock.next_time_s();
         // Indoors there is no sky, as in the simulator's own command.
-        while !spec.scenario.indoor && receiver.next_epoch_s() <= t_s {
-            let epoch_s = receiver.next_epoch_s();
-            let truth = trajectory.advance_to(epoch_s);
-            chunks.clear();
-            let fix = receiver
-                .epoch(&truth, &mut chunks)
-                .map_err(|e| anyhow::anyhow!("GNSS epoch at {epoch_s} s: {e}"))?;
-            if fix.fix_valid {
-                let e = fix.position_error_ned_m;
-                let (lat, lon, h) = offset_position(
-                    fix.antenna_lat_rad,
-                    fix.antenna_lon_rad,
-                    fix.antenna_height_m,
-                    e,
-                );
-                let v = Vector3::from(fix.antenna_vel_ned_mps)
-                    + Vector3::from(fix.velocity_error_ned_mps);
-                drive.gnss.push(GnssSample {
-                    time_s: fix.t_valid_s,
-                    position: Some(GnssPosition {
-                        lat_rad: lat,
-                        lon_rad: lon,
-                        height_m: h,
-                        sigma_ned_m: Some(Vector3::new(
-                            fix.horizontal_sigma_m,
-                            fix.horizontal_sigma_m,
-                            fix.vertical_sigma_m,
-                        )),
-                    }),
-                    // NMEA gives speed and course: no vertical velocity.
-                    velocity: with_velocity.then_some(GnssVelocity {
-                        vel_ned_mps: Vector3::new(v.x, v.y, 0.0),
-                        has_down: false,
-                        sigma_ned_mps: None,
-                    }),
-                });
-            }
+        if !spec.scenario.indoor {
+            let gnss = &mut drive.gnss;
+            receiver.epochs_until(t_s, &mut trajectory, &mut chunks, |fix| {
+                if fix.fix_valid {
+                    let e = fix.position_error_ned_m;
+                    let (lat, lon, h) = offset_position(
+                        fix.antenna_lat_rad,
+                        fix.antenna_lon_rad,
+                        fix.antenna_height_m,
+                        e,
+                    );
+                    let v = Vector3::from(fix.antenna_vel_ned_mps)
+                        + Vector3::from(fix.velocity_error_ned_mps);
+                    gnss.push(GnssSample {
+                        time_s: fix.t_valid_s,
+                        position: Some(GnssPosition {
+                            lat_rad: lat,
+                            lon_rad: lon,
+                            height_m: h,
+                            sigma_ned_m: Some(Vector3::new(
+                                fix.horizontal_sigma_m,
+                                fix.horizontal_sigma_m,
+                                fix.vertical_sigma_m,
+                            )),
+                        }),
+                        // NMEA gives speed and course: no vertical velocity.
+                        velocity: with_velocity.then_some(GnssVelocity {
+                            vel_ned_mps: Vector3::new(v.x, v.y, 0.0),
+                            has_down: false,
+                            sigma_ned_mps: None,
+                        }),
+                    });
+                }
+                Ok(())
+            })?;
         }
         let truth = trajectory.advance_to(t_s);
         let codes = sensors.sample(&truth);

@@ -920,6 +920,28 @@ impl GnssReceiver {
         self.injector.injected()
     }
 
+    /// Every epoch due at or before `t_s`, in order: advances `trajectory` to each fix's time
+    /// of validity, runs [`GnssReceiver::epoch`] (its sentences into `chunks`, cleared first)
+    /// and hands the fix to `each`.
+    pub fn epochs_until(
+        &mut self,
+        t_s: f64,
+        trajectory: &mut crate::trajectory::Trajectory,
+        chunks: &mut Vec<GnssChunk>,
+        mut each: impl FnMut(&GnssFixTruth) -> anyhow::Result<()>,
+    ) -> anyhow::Result<()> {
+        while self.next_epoch_s() <= t_s {
+            let epoch_s = self.next_epoch_s();
+            let truth = trajectory.advance_to(epoch_s);
+            chunks.clear();
+            let fix = self
+                .epoch(&truth, chunks)
+                .map_err(|e| anyhow::anyhow!("GNSS epoch at {epoch_s} s: {e}"))?;
+            each(&fix)?;
+        }
+        Ok(())
+    }
+
     /// Produces the fix valid at `truth.t_s`, which must be [`GnssReceiver::next_epoch_s`]
     /// (within 1 µs): appends its chunks to `out`, in the order and at the times they go out
     /// on the line, and returns the truth about the fix.

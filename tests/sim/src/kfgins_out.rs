@@ -133,14 +133,11 @@ pub fn write(
                        gnss_vel: &mut Option<(PathBuf, BufWriter<File>)>|
      -> anyhow::Result<(TruthState, u64)> {
         let mut fixes = 0;
-        while !scenario.indoor && receiver.next_epoch_s() <= t_s {
-            let epoch_s = receiver.next_epoch_s();
-            let truth = trajectory.advance_to(epoch_s);
-            chunks.clear();
-            let fix = receiver
-                .epoch(&truth, &mut chunks)
-                .map_err(|e| anyhow::anyhow!("GNSS epoch at {epoch_s} s: {e}"))?;
-            fixes += fix_rows(&fix, gnss, gnss_vel)?;
+        if !scenario.indoor {
+            receiver.epochs_until(t_s, trajectory, &mut chunks, |fix| {
+                fixes += fix_rows(fix, gnss, gnss_vel)?;
+                Ok(())
+            })?;
         }
         Ok((trajectory.advance_to(t_s), fixes))
     };
