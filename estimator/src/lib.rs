@@ -3,8 +3,8 @@
 //!
 //! What exists: the WGS-84 Earth model ([`earth`]); the strapdown mechanisation
 //! ([`strapdown`]); the secondary filter ([`navigator`], on the error-state filter [`eskf`] and
-//! the gate quantiles [`chi2`]) with its configuration from an installation's ([`setup`]); the
-//! KF-GINS text formats ([`kfgins`]); and the process: messages to filter inputs ([`inputs`]),
+//! the gate quantiles [`chi2`]) with its configuration from an installation's ([`setup`]); and
+//! the process: messages to filter inputs ([`inputs`]),
 //! the logic between the messages ([`pipeline`]) and the I/O loop ([`process`]). Still to come:
 //! the primary filters (issue 6), which replace the nominal calibration in [`inputs`].
 
@@ -14,7 +14,6 @@ pub mod earth;
 pub mod eskf;
 pub mod estimator;
 pub mod inputs;
-pub mod kfgins;
 pub mod navigator;
 pub mod pipeline;
 pub mod primary;

@@ -1,13 +1,15 @@
 //! `ins-eval kfgins` as a process on files in the KF-GINS formats written from a simulated
-//! drive: it aligns by itself (heading from successive positions: the GNSS file has no
-//! velocity), writes one `.nav` row per IMU epoch from then on, and refuses a corrupt file
-//! with its line number.
+//! drive: it aligns by itself (heading from successive positions when the GNSS file has no
+//! velocity), writes one `.nav` row per IMU epoch from then on, reads the 13-column GNSS layout
+//! as KF-GINS lays it, refuses and counts rows with impossible values, summarises gaps, says
+//! when a file is empty, and refuses a corrupt file with its line number, leaving no `.nav`.
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
 use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
+use std::sync::OnceLock;
 
 use ins_config::Config;
 use ins_estimator::navigator::ImuData;
@@ -18,14 +20,18 @@ const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
 /// KF-GINS data usually carries GPS seconds of week.
 const T0_S: f64 = 456_300.0;
 
-fn drive() -> Drive {
-    let spec = DriveSpec {
-        scenario: Scenario::builtin("urban").unwrap(),
-        config: Config::from_toml_str(MEMS).unwrap(),
-        duration_s: 120.0,
-        seed: 7,
-    };
-    simulate(&spec).unwrap()
+/// The drive, simulated once for all the tests of this file.
+fn drive() -> &'static Drive {
+    static DRIVE: OnceLock<Drive> = OnceLock::new();
+    DRIVE.get_or_init(|| {
+        let spec = DriveSpec {
+            scenario: Scenario::builtin("urban").unwrap(),
+            config: Config::from_toml_str(MEMS).unwrap(),
+            duration_s: 120.0,
+            seed: 7,
+        };
+        simulate(&spec).unwrap()
+    })
 }
 
 /// IMU rows: trapezoidal increments between samples (the first row has none and only starts
@@ -117,6 +123,76 @@ fn ins_eval(dir: &Path, imu: &str, gnss: &str) -> std::process::Output {
         .unwrap()
 }
 
+/// GNSS rows as KF-GINS lays its 13 columns: `t lat lon h vN vE vD σN σE σD σvN σvE σvD`.
+fn gnss_text_with_velocity(drive: &Drive) -> String {
+    let mut text = String::new();
+    for fix in &drive.gnss {
+        let p = fix.position.unwrap();
+        let s = p.sigma_ned_m.unwrap();
+        // The simulated receiver gives speed and course (NMEA), no vertical velocity: 0 down
+        // with a sigma that covers the drive's slopes.
+        let v = fix.velocity.unwrap();
+        let sv = nalgebra::Vector3::new(0.1, 0.1, 1.0);
+        writeln!(
+            text,
+            "{:.3}  {:.10}  {:.10}  {:.3}  {:.4} {:.4} {:.4}  {:.3} {:.3} {:.3}  {:.4} {:.4} {:.4} ",
+            T0_S + fix.time_s,
+            p.lat_rad.to_degrees(),
+            p.lon_rad.to_degrees(),
+            p.height_m,
+            v.vel_ned_mps.x,
+            v.vel_ned_mps.y,
+            v.vel_ned_mps.z,
+            s.x,
+            s.y,
+            s.z,
+            sv.x,
+            sv.y,
+            sv.z
+        )
+        .unwrap();
+    }
+    text
+}
+
+/// The `.nav` rows written, as numbers.
+fn nav_rows(dir: &Path) -> Vec<Vec<f64>> {
+    std::fs::read_to_string(dir.join("result.nav"))
+        .unwrap()
+        .lines()
+        .map(|l| l.split_whitespace().map(|x| x.parse().unwrap()).collect())
+        .collect()
+}
+
+/// Horizontal error of the last `.nav` row against the drive's end, m.
+fn final_error_m(rows: &[Vec<f64>], drive: &Drive) -> f64 {
+    let last = rows.last().unwrap();
+    let truth = drive.truth.last().unwrap();
+    let north_m = (last[2].to_radians() - truth.lat_rad) * 6.37e6;
+    let east_m = (last[3].to_radians() - truth.lon_rad) * 6.37e6 * truth.lat_rad.cos();
+    north_m.hypot(east_m)
+}
+
+/// The file's lines with line `number` (1-based) replaced.
+fn replace_line(text: &str, number: usize, with: &str) -> String {
+    let mut out = String::new();
+    for (k, line) in text.lines().enumerate() {
+        out.push_str(if k + 1 == number { with } else { line });
+        out.push('\n');
+    }
+    out
+}
+
+/// The file names in `dir`, sorted.
+fn files(dir: &Path) -> Vec<String> {
+    let mut names: Vec<String> = std::fs::read_dir(dir)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    names.sort();
+    names
+}
+
 fn temp_dir(name: &str) -> std::path::PathBuf {
     let dir = std::env::temp_dir().join(format!("ins-eval-{name}-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
@@ -127,7 +203,7 @@ fn temp_dir(name: &str) -> std::path::PathBuf {
 fn aligns_by_itself_and_writes_a_row_per_epoch() {
     let drive = drive();
     let dir = temp_dir("kfgins");
-    let output = ins_eval(&dir, &imu_text(&drive), &gnss_text(&drive));
+    let output = ins_eval(&dir, &imu_text(drive), &gnss_text(drive));
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     let nav = std::fs::read_to_string(dir.join("result.nav")).unwrap();
@@ -163,16 +239,31 @@ fn aligns_by_itself_and_writes_a_row_per_epoch() {
 }
 
 #[test]
-fn a_corrupt_file_is_refused_with_its_line() {
+fn a_corrupt_file_is_refused_with_its_line_and_leaves_no_nav() {
     let drive = drive();
     let dir = temp_dir("kfgins-corrupt");
-    let mut imu = imu_text(&drive);
-    let line = imu.lines().nth(99).unwrap().to_owned();
-    imu = imu.replacen(&line, "456300.5 0.1 0.2 nonsense 0 0 0", 1);
-    let output = ins_eval(&dir, &imu, &gnss_text(&drive));
+    // Well after the alignment (about 12 s in: line 2400), so rows were written already.
+    let imu = replace_line(&imu_text(drive), 20_000, "456400.5 0.1 0.2 nonsense 0 0 0");
+    std::fs::write(dir.join("result.nav"), "what was there before\n").unwrap();
+    let output = ins_eval(&dir, &imu, &gnss_text(drive));
     assert!(!output.status.success());
     let stderr = String::from_utf8_lossy(&output.stderr);
-    assert!(stderr.contains("100"), "no line number in: {stderr}");
+    assert!(stderr.contains("line 20000"), "no line number in: {stderr}");
+    assert!(stderr.contains("no solution written"), "{stderr}");
+    // The file that was there is untouched, and no temporary file is left.
+    assert_eq!(
+        std::fs::read_to_string(dir.join("result.nav")).unwrap(),
+        "what was there before\n"
+    );
+    assert_eq!(
+        files(&dir),
+        ["gnss.txt", "imu.toml", "imu.txt", "result.nav"]
+    );
+    // Without a file there before, none after a failed run.
+    std::fs::remove_file(dir.join("result.nav")).unwrap();
+    let output = ins_eval(&dir, &imu, &gnss_text(drive));
+    assert!(!output.status.success());
+    assert_eq!(files(&dir), ["gnss.txt", "imu.toml", "imu.txt"]);
     // Missing input: a clear error naming the file.
     let missing = Command::new(env!("CARGO_BIN_EXE_ins-eval"))
         .args([
@@ -188,5 +279,104 @@ fn a_corrupt_file_is_refused_with_its_line() {
         .unwrap();
     assert!(!missing.status.success());
     assert!(String::from_utf8_lossy(&missing.stderr).contains("/nonexistent/imu.txt"));
+    assert!(!dir.join("x.nav").exists());
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn gnss_with_velocity_laid_out_as_kfgins_lays_it_is_fused() {
+    let drive = drive();
+    let dir = temp_dir("kfgins-velocity");
+    let output = ins_eval(&dir, &imu_text(drive), &gnss_text_with_velocity(drive));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    assert!(stderr.contains("(refused 0)"), "{stderr}");
+    let fused: u64 = stderr
+        .split("velocities fused ")
+        .nth(1)
+        .and_then(|rest| rest.split_whitespace().next())
+        .unwrap()
+        .parse()
+        .unwrap();
+    // Read with the sigmas in place of the velocity, the fixes would be refused or gated.
+    assert!(fused > 90, "{stderr}");
+    let rows = nav_rows(&dir);
+    assert!(final_error_m(&rows, drive) < 10.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn rows_with_impossible_values_are_refused_and_counted() {
+    let drive = drive();
+    let dir = temp_dir("kfgins-refused");
+    let imu = imu_text(drive);
+    let line = |n: usize| imu.lines().nth(n - 1).unwrap().to_owned();
+    let time = |n: usize| line(n).split_whitespace().next().unwrap().to_owned();
+    let mut imu = replace_line(&imu, 5000, &format!("{} 0 0 0 1e30 0 0", time(5000)));
+    imu = replace_line(&imu, 6000, &format!("{} 0 NaN 0 0 0 0", time(6000)));
+    imu = replace_line(&imu, 7000, &format!("{} 0 0 0 0 0 0", time(6990)));
+    let gnss = gnss_text(drive);
+    let fix = gnss.lines().nth(29).unwrap().to_owned();
+    let mut zero_sigma: Vec<&str> = fix.split(' ').collect();
+    zero_sigma[5] = "0.000";
+    let gnss = replace_line(&gnss, 30, &zero_sigma.join(" "));
+    let output = ins_eval(&dir, &imu, &gnss);
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    for expected in [
+        "imu.txt line 5000: increment in column 5 is 1000000000000000000000000000000",
+        "imu.txt line 6000: column 3 is not finite",
+        "imu.txt line 7000: time",
+        "gnss.txt line 30: standard deviation in column 6 is 0",
+        "(refused 3)",
+        "(refused 1)",
+    ] {
+        assert!(stderr.contains(expected), "no {expected:?} in {stderr}");
+    }
+    assert!(final_error_m(&nav_rows(&dir), drive) < 10.0);
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn a_seventh_of_the_imu_rows_missing_warns_and_is_summarised() {
+    let drive = drive();
+    let dir = temp_dir("kfgins-gaps");
+    let imu: String = imu_text(drive)
+        .lines()
+        .enumerate()
+        .filter(|(k, _)| k % 7 != 3)
+        .map(|(_, l)| format!("{l}\n"))
+        .collect();
+    let removed = drive.imu.len().div_ceil(7);
+    let output = ins_eval(&dir, &imu, &gnss_text(drive));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(output.status.success(), "{stderr}");
+    let expected = format!("has {removed} gaps in time: about {removed} rows missing (14.3 %");
+    assert!(stderr.contains("WARNING"), "{stderr}");
+    assert!(stderr.contains(&expected), "no {expected:?} in {stderr}");
+    assert!(stderr.contains("the longest gap 0.010 s"), "{stderr}");
+    std::fs::remove_dir_all(&dir).unwrap();
+}
+
+#[test]
+fn an_empty_file_says_so() {
+    let drive = drive();
+    let dir = temp_dir("kfgins-empty");
+    let gnss = gnss_text(drive);
+    for (imu, gnss, expected) in [
+        ("", gnss.as_str(), "the IMU file has no data rows"),
+        (
+            "# only a comment\n\n",
+            gnss.as_str(),
+            "the IMU file has no data rows",
+        ),
+        ("1.0 0 0 0 0 0 0\n", "", "the GNSS file has no data rows"),
+    ] {
+        let output = ins_eval(&dir, imu, gnss);
+        let stderr = String::from_utf8_lossy(&output.stderr);
+        assert!(!output.status.success());
+        assert!(stderr.contains(expected), "no {expected:?} in {stderr}");
+        assert!(!dir.join("result.nav").exists());
+    }
     std::fs::remove_dir_all(&dir).unwrap();
 }

@@ -11,6 +11,7 @@ use ins_config::{Config, FilterMode};
 use ins_eval::drive::{DriveSpec, simulate};
 use ins_eval::kfgins::{self, KfginsConfig};
 use ins_eval::metrics::{self, Summary};
+use ins_eval::output::AtomicFile;
 use ins_sim::scenario::Scenario;
 
 /// The six-axis MEMS installation the simulated drives use unless `--config` says otherwise.
@@ -34,7 +35,9 @@ struct Cli {
 #[derive(Debug, Subcommand)]
 enum Command {
     /// Estimator over KF-GINS files: IMU rows `t dθx dθy dθz dvx dvy dvz` (rad, m/s, FRD),
-    /// GNSS rows `t lat lon h σN σE σD [vN vE vD σvN σvE σvD]`; writes `.nav` rows
+    /// GNSS rows `t lat lon h σN σE σD` or `t lat lon h vN vE vD σN σE σD σvN σvE σvD`
+    /// (docs/kfgins.md); rows with impossible values are refused and counted, a row not in
+    /// the format ends the run with its line number; writes `.nav` rows
     /// `week t lat lon h vN vE vD roll pitch yaw` (degrees) from the first aligned epoch on.
     Kfgins {
         /// IMU file (KF-GINS format, constant rate).
@@ -216,36 +219,69 @@ fn run_kfgins(
     };
     let open = |path: &std::path::Path| {
         File::open(path)
-            .map(BufReader::new)
+            .map(|f| BufReader::with_capacity(1 << 16, f))
             .with_context(|| format!("opening {}", path.display()))
     };
     let create = |path: &std::path::Path| {
-        File::create(path)
-            .map(BufWriter::new)
-            .with_context(|| format!("creating {}", path.display()))
+        AtomicFile::create(path).with_context(|| format!("creating {}", path.display()))
     };
+    let (imu_in, gnss_in) = (open(imu)?, open(gnss)?);
+    // Written beside the destination and renamed there only once the run succeeded.
     let mut nav_out = create(out)?;
     let mut csv_out = csv.map(create).transpose()?;
     let bar = indicatif::ProgressBar::new_spinner();
     let report = kfgins::run(
-        open(imu)?,
-        open(gnss)?,
+        imu_in,
+        gnss_in,
         &config,
         mode,
         &mut nav_out,
         csv_out.as_mut().map(|w| w as &mut dyn Write),
         |t_s| bar.set_message(format!("t = {t_s:.1} s")),
-    )?;
+    );
     bar.finish_and_clear();
-    nav_out.flush()?;
-    if let Some(mut w) = csv_out {
-        w.flush()?;
+    let report = report.with_context(|| {
+        format!(
+            "kfgins over {} and {}: no solution written",
+            imu.display(),
+            gnss.display()
+        )
+    })?;
+    for (file, refused) in [(imu, &report.imu_refused), (gnss, &report.gnss_refused)] {
+        for e in &refused.first {
+            eprintln!("ins-eval: warning: {} {e}: row refused", file.display());
+        }
+        let unlisted = refused.count - refused.first.len() as u64;
+        if unlisted > 0 {
+            eprintln!(
+                "ins-eval: warning: {} more rows of {} refused",
+                unlisted,
+                file.display()
+            );
+        }
+    }
+    let gaps = &report.imu_gaps;
+    if gaps.gaps > 0 {
+        let total = report.imu_rows + report.imu_refused.count + gaps.missing_rows;
+        eprintln!(
+            "ins-eval: WARNING: {} has {} gaps in time: about {} rows missing ({:.1} % of the \
+             drive), the longest gap {:.3} s against a nominal interval of {:.4} s; the \
+             solution across the gaps integrates the next row's increments",
+            imu.display(),
+            gaps.gaps,
+            gaps.missing_rows,
+            100.0 * gaps.missing_rows as f64 / total.max(1) as f64,
+            gaps.longest_s,
+            gaps.median_interval_s.unwrap_or(f64::NAN),
+        );
     }
     eprintln!(
-        "ins-eval: {} IMU rows, {} GNSS rows, {} solution rows{}; GNSS positions fused {} \
-         (rejected {}), velocities fused {} (rejected {}); IMU gaps {}",
+        "ins-eval: {} IMU rows (refused {}), {} GNSS rows (refused {}), {} solution rows{}; \
+         GNSS positions fused {} (rejected {}), velocities fused {} (rejected {}); IMU gaps {}",
         report.imu_rows,
+        report.imu_refused.count,
         report.gnss_rows,
+        report.gnss_refused.count,
         report.nav_rows,
         report
             .first_nav_s
@@ -254,13 +290,20 @@ fn run_kfgins(
         report.counters.gnss_position_rejected,
         report.counters.gnss_velocity_accepted,
         report.counters.gnss_velocity_rejected,
-        report.imu_gaps,
+        gaps.gaps,
     );
     anyhow::ensure!(
         report.nav_rows > 0,
         "no solution: the estimator never aligned (it needs GNSS positions, and a standstill or \
          a drive above 3 m/s)"
     );
+    nav_out
+        .commit()
+        .with_context(|| format!("writing {}", out.display()))?;
+    if let (Some(w), Some(path)) = (csv_out, csv) {
+        w.commit()
+            .with_context(|| format!("writing {}", path.display()))?;
+    }
     Ok(())
 }
 
@@ -302,7 +345,7 @@ fn run_recording(
             comparison.add(solution, truth);
         }
         if let Some(w) = nav_out.as_mut() {
-            let row = ins_estimator::kfgins::NavRow {
+            let row = kfgins::NavRow {
                 week: 0,
                 t_s: solution.board_time_us as f64 * 1e-6,
                 lat_deg: solution.lat_rad.to_degrees(),
@@ -313,7 +356,7 @@ fn run_recording(
                 pitch_deg: solution.pitch_rad.to_degrees(),
                 yaw_deg: solution.yaw_rad.to_degrees(),
             };
-            if let Err(e) = ins_estimator::kfgins::write_nav_row(w, &row) {
+            if let Err(e) = kfgins::write_nav_row(w, &row) {
                 write_error.get_or_insert(e);
             }
         }

@@ -1,24 +1,24 @@
 //! The text formats of the open-source KF-GINS project, the research community's way to share
 //! IMU and GNSS data and navigation solutions: streaming readers for its IMU and GNSS files and a
-//! writer for its `.nav` rows (docs/estimator.md, "KF-GINS text formats").
+//! writer for its `.nav` rows (docs/kfgins.md).
 //!
-//! The readers take any [`BufRead`], read one line at a time into a fixed buffer of
-//! [`MAX_LINE_BYTES`] (a longer line is refused and skipped without being held in memory) and
-//! yield one result per data line; an error names its 1-based line number, and reading goes on
-//! with the next line. Empty lines and lines whose first non-blank byte is `#` or `%` are skipped.
+//! The readers take any [`BufRead`] and yield one result per data line, without allocating
+//! ([`super::lines`]); an error names its 1-based line number, and reading goes on with the next
+//! line. Empty lines and lines whose first non-blank byte is `#` or `%` are skipped.
 
 use std::io::{self, BufRead, Write};
 
 use thiserror::Error;
 
-/// The longest line accepted, in bytes without its line ending.
-pub const MAX_LINE_BYTES: usize = 4096;
+use super::lines::{Lines, MAX_COLUMNS, MAX_LINE_BYTES};
+use super::rate::{GapSummary, RateCheck};
 
-/// How many intervals at the start of an IMU file give the nominal interval (their median).
-pub const RATE_WINDOW: usize = 15;
+/// The largest mean angular rate an IMU row may carry, rad/s (about 5700 °/s, beyond the range
+/// of any strapdown gyro).
+pub const MAX_RATE_RADPS: f64 = 100.0;
 
-/// The largest number of columns any row has (a GNSS row with velocity).
-const MAX_COLUMNS: usize = 13;
+/// The largest mean specific force an IMU row may carry, m/s² (about 100 g).
+pub const MAX_FORCE_MPS2: f64 = 1000.0;
 
 /// What is wrong with a line, and where.
 #[derive(Debug, Clone, Copy, PartialEq, Error)]
@@ -80,12 +80,45 @@ pub enum KfginsErrorKind {
         /// The longitude read, degrees.
         lon_deg: f64,
     },
-    /// A standard deviation is negative.
-    #[error("standard deviation in column {column} is negative")]
-    NegativeStd {
+    /// A standard deviation is negative or zero (a zero would give the fix infinite weight).
+    #[error("standard deviation in column {column} is {value}: it must be positive")]
+    StdNotPositive {
         /// 1-based column.
         column: usize,
+        /// The value read.
+        value: f64,
     },
+    /// An increment is larger than any IMU measures: its mean rate over the interval is above
+    /// [`MAX_RATE_RADPS`] or its mean specific force above [`MAX_FORCE_MPS2`].
+    #[error(
+        "increment in column {column} is {value}: more than any IMU measures over {interval_s} s"
+    )]
+    ImpossibleIncrement {
+        /// 1-based column.
+        column: usize,
+        /// The value read, rad or m/s.
+        value: f64,
+        /// The interval it is checked over, s (1 s for the first row).
+        interval_s: f64,
+    },
+}
+
+impl KfginsErrorKind {
+    /// A row of the format whose values are impossible (not finite, out of range, time not
+    /// increasing, a standard deviation not positive, an increment no IMU measures): the row
+    /// is refused and counted and reading goes on. Otherwise (columns, not a number, a long
+    /// line, a read failure) the file is not in the format.
+    pub fn is_refusal(&self) -> bool {
+        matches!(
+            self,
+            Self::NonFinite { .. }
+                | Self::TimeNotIncreasing { .. }
+                | Self::LatitudeOutOfRange { .. }
+                | Self::LongitudeOutOfRange { .. }
+                | Self::StdNotPositive { .. }
+                | Self::ImpossibleIncrement { .. }
+        )
+    }
 }
 
 /// One row of a KF-GINS IMU file: the increments over the interval that ends at `t_s`.
@@ -97,14 +130,14 @@ pub struct ImuRow {
     pub dtheta_frd_rad: [f64; 3],
     /// Velocity increment (integrated specific force) along the FRD body axes, m/s.
     pub dv_frd_mps: [f64; 3],
-    /// Time since the previous accepted row, s; `None` on the first row.
+    /// Time since the previous row whose time was accepted, s; `None` on the first row.
     pub interval_s: Option<f64>,
     /// The interval differs from the nominal one by more than 50 % (missing or doubled
-    /// samples). Only set once the nominal interval is known ([`RATE_WINDOW`] intervals in).
+    /// samples). Only set once the nominal interval is known (`RATE_WINDOW` intervals in).
     pub gap: bool,
 }
 
-/// GNSS velocity of a 13-column GNSS row.
+/// GNSS velocity of a 13-column GNSS row (columns 5–7, its sigmas 11–13).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct GnssVelocity {
     /// Velocity north, east, down, m/s.
@@ -124,7 +157,8 @@ pub struct GnssRow {
     pub lon_deg: f64,
     /// Height above the ellipsoid, m.
     pub h_m: f64,
-    /// Position standard deviations north, east, down, m.
+    /// Position standard deviations north, east, down, m (columns 5–7 of a 7-column row, 8–10
+    /// of a 13-column one).
     pub std_ned_m: [f64; 3],
     /// Velocity, when the row has 13 columns.
     pub velocity: Option<GnssVelocity>,
@@ -175,219 +209,6 @@ pub fn write_nav_row(out: &mut impl Write, row: &NavRow) -> io::Result<()> {
     )
 }
 
-/// Watches a sample interval: the median of the first [`RATE_WINDOW`] intervals is the nominal
-/// one, and an interval more than 50 % away from it is a gap. A median, not a mean, so a gap
-/// among the first rows does not shift the nominal interval.
-#[derive(Debug, Clone, Copy)]
-pub struct RateCheck {
-    window_s: [f64; RATE_WINDOW],
-    filled: usize,
-    median_s: Option<f64>,
-    gaps: u64,
-}
-
-impl Default for RateCheck {
-    fn default() -> Self {
-        Self::new()
-    }
-}
-
-impl RateCheck {
-    /// A check that has seen no interval yet.
-    pub fn new() -> Self {
-        Self {
-            window_s: [0.0; RATE_WINDOW],
-            filled: 0,
-            median_s: None,
-            gaps: 0,
-        }
-    }
-
-    /// Takes the next interval, s; true when it is a gap against the nominal interval (always
-    /// false until the nominal interval is known; the window's own gaps are counted in
-    /// [`Self::gaps`] when it completes).
-    pub fn observe(&mut self, interval_s: f64) -> bool {
-        if let Some(median_s) = self.median_s {
-            let gap = is_gap(interval_s, median_s);
-            if gap {
-                self.gaps = self.gaps.saturating_add(1);
-            }
-            return gap;
-        }
-        if let Some(slot) = self.window_s.get_mut(self.filled) {
-            *slot = interval_s;
-            self.filled += 1;
-        }
-        if self.filled == RATE_WINDOW {
-            let mut sorted = self.window_s;
-            sorted.sort_by(f64::total_cmp);
-            let median_s = sorted[RATE_WINDOW / 2];
-            let window_gaps = self
-                .window_s
-                .iter()
-                .filter(|&&i| is_gap(i, median_s))
-                .count();
-            self.gaps = self.gaps.saturating_add(window_gaps as u64);
-            self.median_s = Some(median_s);
-        }
-        false
-    }
-
-    /// The nominal interval, s: the median of the first [`RATE_WINDOW`] intervals, once seen.
-    pub fn median_interval_s(&self) -> Option<f64> {
-        self.median_s
-    }
-
-    /// Intervals found to be gaps so far, those of the window included.
-    pub fn gaps(&self) -> u64 {
-        self.gaps
-    }
-}
-
-fn is_gap(interval_s: f64, median_s: f64) -> bool {
-    // NaN (only from an infinite interval against an infinite median) counts as a gap.
-    let deviation_s = (interval_s - median_s).abs();
-    deviation_s > 0.5 * median_s || deviation_s.is_nan()
-}
-
-/// Reads lines into a fixed buffer, refusing long ones without holding them.
-#[derive(Debug)]
-struct Lines<R> {
-    inner: R,
-    buf: [u8; MAX_LINE_BYTES],
-    line: u64,
-    failed: bool,
-}
-
-/// What a line read gave.
-enum Line {
-    /// A line of this many bytes is in the buffer (line ending removed).
-    Text(usize),
-    /// End of input.
-    End,
-}
-
-impl<R: BufRead> Lines<R> {
-    fn new(inner: R) -> Self {
-        Self {
-            inner,
-            buf: [0; MAX_LINE_BYTES],
-            line: 0,
-            failed: false,
-        }
-    }
-
-    fn error(&self, kind: KfginsErrorKind) -> KfginsError {
-        KfginsError {
-            line: self.line,
-            kind,
-        }
-    }
-
-    /// Reads the next line; after a read failure, always [`Line::End`].
-    fn read(&mut self) -> Result<Line, KfginsError> {
-        if self.failed {
-            return Ok(Line::End);
-        }
-        let mut len = 0;
-        let mut too_long = false;
-        let mut any = false;
-        loop {
-            let available = match self.inner.fill_buf() {
-                Ok(bytes) => bytes,
-                Err(e) if e.kind() == io::ErrorKind::Interrupted => continue,
-                Err(e) => {
-                    self.failed = true;
-                    self.line = self.line.saturating_add(1);
-                    return Err(self.error(KfginsErrorKind::Io(e.kind())));
-                }
-            };
-            if available.is_empty() {
-                if !any {
-                    return Ok(Line::End);
-                }
-                break;
-            }
-            any = true;
-            let newline = available.iter().position(|&b| b == b'\n');
-            let chunk = available
-                .get(..newline.unwrap_or(available.len()))
-                .unwrap_or(&[]);
-            if !too_long {
-                match self.buf.get_mut(len..len + chunk.len()) {
-                    Some(dst) => {
-                        dst.copy_from_slice(chunk);
-                        len += chunk.len();
-                    }
-                    None => too_long = true,
-                }
-            }
-            let used = chunk.len() + usize::from(newline.is_some());
-            self.inner.consume(used);
-            if newline.is_some() {
-                break;
-            }
-        }
-        self.line = self.line.saturating_add(1);
-        if too_long {
-            return Err(self.error(KfginsErrorKind::LineTooLong));
-        }
-        Ok(Line::Text(len))
-    }
-
-    /// The next data line's numbers (how many, at most [`MAX_COLUMNS`] stored), skipping blank
-    /// and comment lines; `None` at the end of input.
-    fn next_numbers(
-        &mut self,
-        numbers: &mut [f64; MAX_COLUMNS],
-    ) -> Option<Result<usize, KfginsError>> {
-        loop {
-            let len = match self.read() {
-                Ok(Line::Text(len)) => len,
-                Ok(Line::End) => return None,
-                Err(e) => return Some(Err(e)),
-            };
-            let text = self.buf.get(..len).unwrap_or(&[]);
-            match parse_numbers(text, numbers) {
-                Ok(Some(count)) => return Some(Ok(count)),
-                Ok(None) => continue,
-                Err(kind) => return Some(Err(self.error(kind))),
-            }
-        }
-    }
-}
-
-/// Splits a line into numbers; `None` for a blank or comment line. Counts every column even
-/// past [`MAX_COLUMNS`], so a too-long row reports how many it had.
-fn parse_numbers(
-    line: &[u8],
-    numbers: &mut [f64; MAX_COLUMNS],
-) -> Result<Option<usize>, KfginsErrorKind> {
-    let first = line.iter().find(|b| !b.is_ascii_whitespace());
-    match first {
-        None | Some(b'#') | Some(b'%') => return Ok(None),
-        Some(_) => {}
-    }
-    let mut count = 0;
-    for token in line
-        .split(|b| b.is_ascii_whitespace())
-        .filter(|t| !t.is_empty())
-    {
-        count += 1;
-        if let Some(slot) = numbers.get_mut(count - 1) {
-            let value = std::str::from_utf8(token)
-                .ok()
-                .and_then(|s| s.parse::<f64>().ok())
-                .ok_or(KfginsErrorKind::NotANumber { column: count })?;
-            if !value.is_finite() {
-                return Err(KfginsErrorKind::NonFinite { column: count });
-            }
-            *slot = value;
-        }
-    }
-    Ok(Some(count))
-}
-
 /// Streams [`ImuRow`]s from a KF-GINS IMU file (exactly 7 columns a row, time strictly
 /// increasing), watching the sample rate with a [`RateCheck`].
 #[derive(Debug)]
@@ -407,7 +228,7 @@ impl<R: BufRead> ImuReader<R> {
         }
     }
 
-    /// The nominal IMU interval, s (median of the first [`RATE_WINDOW`] intervals), once seen.
+    /// The nominal IMU interval, s (median of the first `RATE_WINDOW` intervals), once seen.
     pub fn median_interval_s(&self) -> Option<f64> {
         self.rate.median_interval_s()
     }
@@ -417,6 +238,13 @@ impl<R: BufRead> ImuReader<R> {
         self.rate.gaps()
     }
 
+    /// The gaps so far: how many, the longest, the rows they miss.
+    pub fn gap_summary(&self) -> GapSummary {
+        self.rate.summary()
+    }
+
+    /// A row from its numbers. A row refused for its time leaves the clock where it was; one
+    /// refused for its increments moves it on (its interval is lost, as in a gap).
     fn row(
         &mut self,
         numbers: &[f64; MAX_COLUMNS],
@@ -429,6 +257,9 @@ impl<R: BufRead> ImuReader<R> {
             });
         }
         let [t_s, gx, gy, gz, ax, ay, az, ..] = *numbers;
+        if !t_s.is_finite() {
+            return Err(KfginsErrorKind::NonFinite { column: 1 });
+        }
         let interval_s = match self.previous_t_s {
             Some(previous_s) if t_s <= previous_s => {
                 return Err(KfginsErrorKind::TimeNotIncreasing { previous_s, t_s });
@@ -438,6 +269,25 @@ impl<R: BufRead> ImuReader<R> {
         };
         self.previous_t_s = Some(t_s);
         let gap = interval_s.is_some_and(|i| self.rate.observe(i));
+        let checked_s = interval_s.unwrap_or(1.0);
+        for (k, value) in [gx, gy, gz, ax, ay, az].into_iter().enumerate() {
+            let column = k + 2;
+            if !value.is_finite() {
+                return Err(KfginsErrorKind::NonFinite { column });
+            }
+            let limit = if k < 3 {
+                MAX_RATE_RADPS
+            } else {
+                MAX_FORCE_MPS2
+            };
+            if value.abs() > limit * checked_s {
+                return Err(KfginsErrorKind::ImpossibleIncrement {
+                    column,
+                    value,
+                    interval_s: checked_s,
+                });
+            }
+        }
         Ok(ImuRow {
             t_s,
             dtheta_frd_rad: [gx, gy, gz],
@@ -491,21 +341,22 @@ impl<R: BufRead> GnssReader<R> {
                 expected: "7 or 13",
             });
         }
-        let [
-            t_s,
-            lat_deg,
-            lon_deg,
-            h_m,
-            sn,
-            se,
-            sd,
-            vn,
-            ve,
-            vd,
-            svn,
-            sve,
-            svd,
-        ] = *numbers;
+        if let Some(k) = numbers[..count].iter().position(|v| !v.is_finite()) {
+            return Err(KfginsErrorKind::NonFinite { column: k + 1 });
+        }
+        // KF-GINS's layouts: `t lat lon h σN σE σD`, or with the velocity before the sigmas,
+        // `t lat lon h vN vE vD σN σE σD σvN σvE σvD` (its src/fileio/gnssfileloader.h).
+        let [t_s, lat_deg, lon_deg, h_m, ..] = *numbers;
+        let (first_std_column, velocity) = if count == 13 {
+            let [_, _, _, _, vn, ve, vd, _, _, _, svn, sve, svd] = *numbers;
+            let velocity = GnssVelocity {
+                vel_ned_mps: [vn, ve, vd],
+                std_ned_mps: [svn, sve, svd],
+            };
+            (8, Some(velocity))
+        } else {
+            (5, None)
+        };
         if let Some(previous_s) = self.previous_t_s {
             if t_s < previous_s {
                 return Err(KfginsErrorKind::TimeNotIncreasing { previous_s, t_s });
@@ -517,27 +368,22 @@ impl<R: BufRead> GnssReader<R> {
         if lon_deg.abs() > 180.0 {
             return Err(KfginsErrorKind::LongitudeOutOfRange { lon_deg });
         }
-        let std_columns: &[usize] = if count == 13 {
-            &[5, 6, 7, 11, 12, 13]
-        } else {
-            &[5, 6, 7]
-        };
-        for &column in std_columns {
-            if numbers.get(column - 1).is_some_and(|&s| s < 0.0) {
-                return Err(KfginsErrorKind::NegativeStd { column });
+        let last_std_column = if count == 13 { 13 } else { 7 };
+        for column in first_std_column..=last_std_column {
+            let value = numbers[column - 1];
+            if value <= 0.0 {
+                return Err(KfginsErrorKind::StdNotPositive { column, value });
             }
         }
+        let s = first_std_column - 1;
         self.previous_t_s = Some(t_s);
         Ok(GnssRow {
             t_s,
             lat_deg,
             lon_deg,
             h_m,
-            std_ned_m: [sn, se, sd],
-            velocity: (count == 13).then_some(GnssVelocity {
-                vel_ned_mps: [vn, ve, vd],
-                std_ned_mps: [svn, sve, svd],
-            }),
+            std_ned_m: [numbers[s], numbers[s + 1], numbers[s + 2]],
+            velocity,
         })
     }
 }

@@ -5,9 +5,10 @@
 
 use std::io::{self, BufRead, BufReader, Read};
 
-use ins_estimator::kfgins::{
-    GnssReader, GnssRow, GnssVelocity, ImuReader, ImuRow, KfginsError, KfginsErrorKind,
-    MAX_LINE_BYTES, NavRow, RATE_WINDOW, RateCheck, write_nav_row,
+use ins_eval::kfgins::format::{GnssVelocity, MAX_FORCE_MPS2, MAX_RATE_RADPS};
+use ins_eval::kfgins::{
+    GnssReader, GnssRow, ImuReader, ImuRow, KfginsError, KfginsErrorKind, MAX_LINE_BYTES, NavRow,
+    RATE_WINDOW, RateCheck, write_nav_row,
 };
 use proptest::prelude::*;
 
@@ -181,10 +182,52 @@ fn results_last_ok(results: &[Result<ImuRow, KfginsError>]) -> ImuRow {
 }
 
 #[test]
+fn impossible_increments_are_refused_and_move_the_clock_on() {
+    // 5 ms: up to 0.5 rad and 5 m/s; the first row is checked over 1 s.
+    let text = "\
+1.000 99 0 0 0 0 999
+1.005 0 0 0.49 0 0 -4.99
+1.010 0 0.51 0 0 0 0
+1.015 0 0 0 1e30 0 0
+1.020 0 0 0 0 -5.01 0
+1.025 0 0 0 0 0 nan
+1.030 0 0 0 0 0 0
+";
+    let results = imu_rows(text);
+    let refused = |line: usize, column, value: f64, interval_s: f64| {
+        let Err(e): &Result<ImuRow, KfginsError> = &results[line - 1] else {
+            panic!("line {line} accepted");
+        };
+        assert_eq!(e.line, line as u64);
+        assert!(e.kind.is_refusal());
+        let KfginsErrorKind::ImpossibleIncrement {
+            column: c,
+            value: v,
+            interval_s: i,
+        } = e.kind
+        else {
+            panic!("line {line}: {e}");
+        };
+        assert_eq!((c, v), (column, value));
+        assert!((i - interval_s).abs() < 1e-9);
+    };
+    assert!(results[0].is_ok() && results[1].is_ok() && results[6].is_ok());
+    refused(3, 3, 0.51, 0.005);
+    refused(4, 5, 1e30, 0.005);
+    refused(5, 6, -5.01, 0.005);
+    assert_eq!(
+        shape(&results[5..6]),
+        vec![error(6, KfginsErrorKind::NonFinite { column: 7 })]
+    );
+    // The refused rows' times were good: the last row's interval is one sample.
+    assert!((results_last_ok(&results).interval_s.unwrap() - 0.005).abs() < 1e-9);
+}
+
+#[test]
 fn gnss_with_seven_and_thirteen_columns() {
     let text = "\
 456300.000 30.4447873701 114.4718632047 20.899 0.005 0.004 0.008
-456301.000 30.4447885031 114.4718614533 20.903 0.005 0.004 0.008 1.25 -0.19 0.01 0.02 0.02 0.03
+456301.000 30.4447885031 114.4718614533 20.903 1.25 -0.19 0.01 0.005 0.004 0.008 0.02 0.02 0.03
 ";
     let rows: Vec<GnssRow> = gnss_rows(text).into_iter().map(Result::unwrap).collect();
     assert_eq!(
@@ -213,6 +256,47 @@ fn gnss_with_seven_and_thirteen_columns() {
     );
 }
 
+/// Rows laid out as KF-GINS's own data set and loader lay them (src/fileio/gnssfileloader.h:
+/// position sigmas in columns 5-7 of a 7-column row, 8-10 of a 13-column one, the velocity in
+/// 5-7 before them): columns padded with runs of blanks, a blank before the line end, commas
+/// and tabs as separators (its loader splits on `", \t"`).
+#[test]
+fn gnss_rows_as_kfgins_lays_them() {
+    let text = "\
+456250.000    30.4447858054   114.4718661162     21.095    0.010    0.009    0.019 \n\
+456251.000    30.4447857891   114.4718661133     21.091    2.125   -0.310    0.045    0.011    0.009    0.020    0.050    0.040    0.080 \n\
+456252.000,30.4447858189,114.4718661201,21.087,0.010,0.009,0.019\n\
+456253.000\t30.4447858069\t114.4718661154\t21.092\t0.010, 0.009\t0.019\r\n";
+    let rows: Vec<GnssRow> = gnss_rows(text).into_iter().map(Result::unwrap).collect();
+    assert_eq!(rows.len(), 4);
+    assert_eq!(rows[0].std_ned_m, [0.010, 0.009, 0.019]);
+    assert_eq!(rows[0].velocity, None);
+    assert_eq!(rows[1].h_m, 21.091);
+    assert_eq!(rows[1].std_ned_m, [0.011, 0.009, 0.020]);
+    assert_eq!(
+        rows[1].velocity,
+        Some(GnssVelocity {
+            vel_ned_mps: [2.125, -0.310, 0.045],
+            std_ned_mps: [0.050, 0.040, 0.080],
+        })
+    );
+    assert_eq!(rows[2].lat_deg, 30.4447858189);
+    assert_eq!(rows[3].std_ned_m, [0.010, 0.009, 0.019]);
+    // Our former layout (sigmas before the velocity) has a negative "sigma" here: refused
+    // with its line, not misread.
+    let ours = "456251.000 30.44 114.47 21.0 0.011 0.009 0.020 2.125 -0.310 0.045 0.05 0.04 0.08\n";
+    assert_eq!(
+        shape(&gnss_rows(ours)),
+        vec![error(
+            1,
+            KfginsErrorKind::StdNotPositive {
+                column: 9,
+                value: -0.31
+            }
+        )]
+    );
+}
+
 #[test]
 fn gnss_errors_carry_their_line_numbers() {
     let text = "\
@@ -226,8 +310,10 @@ fn gnss_errors_carry_their_line_numbers() {
 11 30 114 20 0.1 -0.1 0.2
 11 30 114 20 0.1 0.1 0.2 1 2 3 0.1 0.1 -0.1
 9.5 30 114 20 0.1 0.1 0.2
-10 -90 180 20 0 0 0
+10 -90 180 20 0.1 0.1 0.1
 10 30 114 20 0.1 0.1 NaN
+10 30 114 20 0.1 0.1 0
+10 30 114 20 1 2 3 0.1 0 0.2 0.1 0.1 0.1
 ";
     let results = gnss_rows(text);
     assert_eq!(
@@ -257,8 +343,20 @@ fn gnss_errors_carry_their_line_numbers() {
             ),
             error(6, KfginsErrorKind::LatitudeOutOfRange { lat_deg: 90.5 }),
             error(7, KfginsErrorKind::LongitudeOutOfRange { lon_deg: -180.01 }),
-            error(8, KfginsErrorKind::NegativeStd { column: 6 }),
-            error(9, KfginsErrorKind::NegativeStd { column: 13 }),
+            error(
+                8,
+                KfginsErrorKind::StdNotPositive {
+                    column: 6,
+                    value: -0.1
+                }
+            ),
+            error(
+                9,
+                KfginsErrorKind::StdNotPositive {
+                    column: 13,
+                    value: -0.1
+                }
+            ),
             error(
                 10,
                 KfginsErrorKind::TimeNotIncreasing {
@@ -269,6 +367,33 @@ fn gnss_errors_carry_their_line_numbers() {
             // Equal time is allowed for GNSS, and the range ends are inside.
             Ok(()),
             error(12, KfginsErrorKind::NonFinite { column: 7 }),
+            // A zero sigma, in either layout (column 9: the 13-column row's east sigma).
+            error(
+                13,
+                KfginsErrorKind::StdNotPositive {
+                    column: 7,
+                    value: 0.0
+                }
+            ),
+            error(
+                14,
+                KfginsErrorKind::StdNotPositive {
+                    column: 9,
+                    value: 0.0
+                }
+            ),
+        ]
+    );
+    // Values refused, rows counted; the others mean the file is not in the format.
+    let refusals: Vec<bool> = results
+        .iter()
+        .filter_map(|r| r.as_ref().err())
+        .map(|e| e.kind.is_refusal())
+        .collect();
+    assert_eq!(
+        refusals,
+        [
+            false, false, false, true, true, true, true, true, true, true, true
         ]
     );
 }
@@ -415,13 +540,20 @@ fn write_gnss(rows: &[GnssRow]) -> String {
     for r in rows {
         let [sn, se, sd] = r.std_ned_m;
         text.push_str(&format!(
-            "{:.3} {:.10} {:.10} {:.4} {:.4} {:.4} {:.4}",
-            r.t_s, r.lat_deg, r.lon_deg, r.h_m, sn, se, sd
+            "{:.3} {:.10} {:.10} {:.4}",
+            r.t_s, r.lat_deg, r.lon_deg, r.h_m
         ));
-        if let Some(v) = r.velocity {
-            let [vn, ve, vd] = v.vel_ned_mps;
-            let [a, b, c] = v.std_ned_mps;
-            text.push_str(&format!(" {vn:.4} {ve:.4} {vd:.4} {a:.4} {b:.4} {c:.4}"));
+        let sigmas = format!(" {sn:.4} {se:.4} {sd:.4}");
+        match r.velocity {
+            // KF-GINS's 13-column layout: the velocity before the position's sigmas.
+            Some(v) => {
+                let [vn, ve, vd] = v.vel_ned_mps;
+                let [a, b, c] = v.std_ned_mps;
+                text.push_str(&format!(
+                    " {vn:.4} {ve:.4} {vd:.4}{sigmas} {a:.4} {b:.4} {c:.4}"
+                ));
+            }
+            None => text.push_str(&sigmas),
         }
         text.push('\n');
     }
@@ -534,7 +666,7 @@ proptest! {
     fn valid_imu_rows_round_trip_exactly(
         start_s in 0.0..6.048e5,
         steps in proptest::collection::vec(
-            (1e-4..0.1, [finite(1.0), finite(1.0), finite(1.0)], [finite(10.0), finite(10.0), finite(10.0)]),
+            (1e-4..0.1, [finite(1.0), finite(1.0), finite(1.0)], [finite(1.0), finite(1.0), finite(1.0)]),
             1..40,
         )
     ) {
@@ -545,6 +677,11 @@ proptest! {
             let next_s = t_s + dt_s;
             prop_assume!(next_s > t_s);
             t_s = next_s;
+            // Up to half what an IMU can measure over the interval (the limits' own test is
+            // `impossible_increments_are_refused`).
+            let g = g.map(|x| x * 0.5 * MAX_RATE_RADPS * dt_s);
+            let a = &a.map(|x| x * 0.5 * MAX_FORCE_MPS2 * dt_s);
+            let g = &g;
             // Rust's shortest round-trip form: reads back as the same f64.
             text.push_str(&format!("{t_s} {} {} {} {} {} {}\n", g[0], g[1], g[2], a[0], a[1], a[2]));
             expected.push((t_s, *g, *a));
@@ -564,14 +701,17 @@ proptest! {
         lat_deg in -90.0..=90.0,
         lon_deg in -180.0..=180.0,
         h_m in finite(1e4),
-        std_ned_m in [0.0..100.0, 0.0..100.0, 0.0..100.0],
-        vel in proptest::option::of(([finite(100.0), finite(100.0), finite(100.0)], [0.0..10.0, 0.0..10.0, 0.0..10.0])),
+        std_ned_m in [1e-4..100.0, 1e-4..100.0, 1e-4..100.0],
+        vel in proptest::option::of(([finite(100.0), finite(100.0), finite(100.0)], [1e-4..10.0, 1e-4..10.0, 1e-4..10.0])),
     ) {
         let [sn, se, sd] = std_ned_m;
-        let mut text = format!("{t_s} {lat_deg} {lon_deg} {h_m} {sn} {se} {sd}");
-        if let Some((v, s)) = vel {
-            text.push_str(&format!(" {} {} {} {} {} {}", v[0], v[1], v[2], s[0], s[1], s[2]));
-        }
+        let text = match vel {
+            None => format!("{t_s} {lat_deg} {lon_deg} {h_m} {sn} {se} {sd}"),
+            Some((v, s)) => format!(
+                "{t_s} {lat_deg} {lon_deg} {h_m} {} {} {} {sn} {se} {sd} {} {} {}",
+                v[0], v[1], v[2], s[0], s[1], s[2]
+            ),
+        };
         let rows = gnss_rows(&text);
         let expected = GnssRow {
             t_s, lat_deg, lon_deg, h_m, std_ned_m,
