@@ -6,14 +6,13 @@
 
 #![allow(clippy::unwrap_used, clippy::expect_used, clippy::panic, missing_docs)]
 
-use std::fmt::Write as _;
 use std::path::Path;
 use std::process::Command;
 use std::sync::OnceLock;
 
 use ins_config::Config;
-use ins_estimator::navigator::ImuData;
 use ins_eval::drive::{Drive, DriveSpec, simulate};
+use ins_eval::kfgins::export;
 use ins_sim::scenario::Scenario;
 
 const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
@@ -34,76 +33,15 @@ fn drive() -> &'static Drive {
     })
 }
 
-/// IMU rows: trapezoidal increments between samples (the first row has none and only starts
-/// the clock).
 fn imu_text(drive: &Drive) -> String {
-    let mut text = String::new();
-    let mut previous: Option<(f64, [f64; 6])> = None;
-    for sample in &drive.imu {
-        let ImuData::Rates {
-            rate_body_radps: w,
-            specific_force_body_mps2: f,
-        } = sample.data
-        else {
-            panic!("the simulator gives rates");
-        };
-        let now = [w.x, w.y, w.z, f.x, f.y, f.z];
-        let inc = previous.map_or([0.0; 6], |(t, before)| {
-            let dt = sample.time_s - t;
-            std::array::from_fn(|i| 0.5 * (before[i] + now[i]) * dt)
-        });
-        writeln!(
-            text,
-            "{:.3} {:.12e} {:.12e} {:.12e} {:.12e} {:.12e} {:.12e}",
-            T0_S + sample.time_s,
-            inc[0],
-            inc[1],
-            inc[2],
-            inc[3],
-            inc[4],
-            inc[5]
-        )
-        .unwrap();
-        previous = Some((sample.time_s, now));
-    }
-    text
+    export::imu_text(drive, T0_S)
 }
 
 fn gnss_text(drive: &Drive) -> String {
-    let mut text = String::new();
-    for fix in &drive.gnss {
-        let p = fix.position.unwrap();
-        let s = p.sigma_ned_m.unwrap();
-        writeln!(
-            text,
-            "{:.3} {:.9} {:.9} {:.3} {:.3} {:.3} {:.3}",
-            T0_S + fix.time_s,
-            p.lat_rad.to_degrees(),
-            p.lon_rad.to_degrees(),
-            p.height_m,
-            s.x,
-            s.y,
-            s.z
-        )
-        .unwrap();
-    }
-    text
+    export::gnss_text(drive, T0_S, false)
 }
 
-/// The simulated installation's figures in KF-GINS's units: a poor MEMS IMU (3 °/√h, offsets
-/// of degrees per second, sensitivities a few per cent off), antenna 0.5 m behind and 1.4 m
-/// above it.
-const CONFIG: &str = "\
-lever_arm_body_m = [-0.5, 0.0, -1.4]
-[imu]
-arw_deg_per_sqrt_h = 3.0
-vrw_mps_per_sqrt_h = 0.065
-gyro_bias_std_deg_per_h = 14400.0
-accel_bias_std_mgal = 49000.0
-gyro_scale_std_ppm = 30000.0
-accel_scale_std_ppm = 20000.0
-correlation_time_h = 1.0
-";
+const CONFIG: &str = export::SIMULATED_MEMS_CONFIG;
 
 fn ins_eval(dir: &Path, imu: &str, gnss: &str) -> std::process::Output {
     std::fs::write(dir.join("imu.txt"), imu).unwrap();
@@ -121,38 +59,6 @@ fn ins_eval(dir: &Path, imu: &str, gnss: &str) -> std::process::Output {
         .arg(dir.join("result.nav"))
         .output()
         .unwrap()
-}
-
-/// GNSS rows as KF-GINS lays its 13 columns: `t lat lon h vN vE vD σN σE σD σvN σvE σvD`.
-fn gnss_text_with_velocity(drive: &Drive) -> String {
-    let mut text = String::new();
-    for fix in &drive.gnss {
-        let p = fix.position.unwrap();
-        let s = p.sigma_ned_m.unwrap();
-        // The simulated receiver gives speed and course (NMEA), no vertical velocity: 0 down
-        // with a sigma that covers the drive's slopes.
-        let v = fix.velocity.unwrap();
-        let sv = nalgebra::Vector3::new(0.1, 0.1, 1.0);
-        writeln!(
-            text,
-            "{:.3}  {:.10}  {:.10}  {:.3}  {:.4} {:.4} {:.4}  {:.3} {:.3} {:.3}  {:.4} {:.4} {:.4} ",
-            T0_S + fix.time_s,
-            p.lat_rad.to_degrees(),
-            p.lon_rad.to_degrees(),
-            p.height_m,
-            v.vel_ned_mps.x,
-            v.vel_ned_mps.y,
-            v.vel_ned_mps.z,
-            s.x,
-            s.y,
-            s.z,
-            sv.x,
-            sv.y,
-            sv.z
-        )
-        .unwrap();
-    }
-    text
 }
 
 /// The `.nav` rows written, as numbers.
@@ -287,7 +193,11 @@ fn a_corrupt_file_is_refused_with_its_line_and_leaves_no_nav() {
 fn gnss_with_velocity_laid_out_as_kfgins_lays_it_is_fused() {
     let drive = drive();
     let dir = temp_dir("kfgins-velocity");
-    let output = ins_eval(&dir, &imu_text(drive), &gnss_text_with_velocity(drive));
+    let output = ins_eval(
+        &dir,
+        &imu_text(drive),
+        &export::gnss_text(drive, T0_S, true),
+    );
     let stderr = String::from_utf8_lossy(&output.stderr);
     assert!(output.status.success(), "{stderr}");
     assert!(stderr.contains("(refused 0)"), "{stderr}");
@@ -317,7 +227,7 @@ fn rows_with_impossible_values_are_refused_and_counted() {
     imu = replace_line(&imu, 7000, &format!("{} 0 0 0 0 0 0", time(6990)));
     let gnss = gnss_text(drive);
     let fix = gnss.lines().nth(29).unwrap().to_owned();
-    let mut zero_sigma: Vec<&str> = fix.split(' ').collect();
+    let mut zero_sigma: Vec<&str> = fix.split_whitespace().collect();
     zero_sigma[5] = "0.000";
     let gnss = replace_line(&gnss, 30, &zero_sigma.join(" "));
     let output = ins_eval(&dir, &imu, &gnss);

@@ -302,15 +302,7 @@ impl<R: BufRead> Iterator for ImuReader<R> {
     type Item = Result<ImuRow, KfginsError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        let mut numbers = [0.0; MAX_COLUMNS];
-        let count = match self.lines.next_numbers(&mut numbers)? {
-            Ok(count) => count,
-            Err(e) => return Some(Err(e)),
-        };
-        Some(
-            self.row(&numbers, count)
-                .map_err(|kind| self.lines.error(kind)),
-        )
+        next_row(self, |reader| &mut reader.lines, Self::row)
     }
 }
 
@@ -392,14 +384,22 @@ impl<R: BufRead> Iterator for GnssReader<R> {
     type Item = Result<GnssRow, KfginsError>;
 
     fn next(&mut self) -> Option<Self::Item> {
-        let mut numbers = [0.0; MAX_COLUMNS];
-        let count = match self.lines.next_numbers(&mut numbers)? {
-            Ok(count) => count,
-            Err(e) => return Some(Err(e)),
-        };
-        Some(
-            self.row(&numbers, count)
-                .map_err(|kind| self.lines.error(kind)),
-        )
+        next_row(self, |reader| &mut reader.lines, Self::row)
     }
+}
+
+/// A reader's next row: the next data line's numbers made a row by `row`, or what is wrong
+/// with the line, with its number.
+fn next_row<Reader, R: BufRead, Row>(
+    reader: &mut Reader,
+    lines: impl Fn(&mut Reader) -> &mut Lines<R>,
+    row: impl FnOnce(&mut Reader, &[f64; MAX_COLUMNS], usize) -> Result<Row, KfginsErrorKind>,
+) -> Option<Result<Row, KfginsError>> {
+    let mut numbers = [0.0; MAX_COLUMNS];
+    let count = match lines(reader).next_numbers(&mut numbers)? {
+        Ok(count) => count,
+        Err(e) => return Some(Err(e)),
+    };
+    let result = row(reader, &numbers, count);
+    Some(result.map_err(|kind| lines(reader).error(kind)))
 }

@@ -151,7 +151,57 @@ pub(crate) fn parse_numbers(
     Ok(Some(count))
 }
 
-/// A decimal number, the whole token.
-fn parse_f64(token: &[u8]) -> Option<f64> {
-    std::str::from_utf8(token).ok()?.parse().ok()
+/// A decimal number, the whole token: `fast_float2` (Lemire's algorithm, correctly rounded like
+/// `str::parse`, and taking the bytes as they are, without a UTF-8 check first). It accepts
+/// what `str::parse::<f64>` accepts (`nan`, `inf`, `infinity` in any case, a sign, `1.`, `.5`,
+/// exponents); a token it reads only in part is not a number.
+pub(crate) fn parse_f64(token: &[u8]) -> Option<f64> {
+    match fast_float2::parse_partial::<f64, _>(token) {
+        Ok((value, len)) if len == token.len() => Some(value),
+        _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use proptest::prelude::*;
+
+    proptest! {
+        #![proptest_config(ProptestConfig::with_cases(2000))]
+
+        /// The fast parser reads what `str::parse::<f64>` reads, to the same bits, and refuses
+        /// what it refuses, on number-like text.
+        #[test]
+        fn parses_as_std_does(token in "[-+]?[0-9]{0,20}[.]?[0-9]{0,20}([eE][-+]?[0-9]{0,4})?|[-+]?(nan|NaN|inf|Infinity|INF|infinit)|[-+.eE0-9a-z]{0,12}") {
+            let ours = parse_f64(token.as_bytes());
+            let std = token.parse::<f64>().ok();
+            prop_assert_eq!(ours.map(f64::to_bits).filter(|_| !ours.is_some_and(f64::is_nan)),
+                            std.map(f64::to_bits).filter(|_| !std.is_some_and(f64::is_nan)));
+            prop_assert_eq!(ours.is_some_and(f64::is_nan), std.is_some_and(f64::is_nan));
+        }
+
+        /// Any f64 written in Rust's shortest form reads back to the same bits.
+        #[test]
+        fn shortest_form_round_trips(x in any::<f64>().prop_filter("finite", |x| x.is_finite())) {
+            prop_assert_eq!(parse_f64(x.to_string().as_bytes()).map(f64::to_bits), Some(x.to_bits()));
+            prop_assert_eq!(parse_f64(format!("{x:e}").as_bytes()).map(f64::to_bits), Some(x.to_bits()));
+        }
+    }
+
+    #[test]
+    fn a_line_splits_on_blanks_tabs_and_commas() {
+        let mut numbers = [0.0; MAX_COLUMNS];
+        assert_eq!(
+            parse_numbers(b" 1,2\t3 ,, 4e1  -5. \r", &mut numbers),
+            Ok(Some(5))
+        );
+        assert_eq!(numbers[..5], [1.0, 2.0, 3.0, 40.0, -5.0]);
+        assert_eq!(
+            parse_numbers(b"1 2x 3", &mut numbers),
+            Err(KfginsErrorKind::NotANumber { column: 2 })
+        );
+        assert_eq!(parse_numbers(b"  % comment", &mut numbers), Ok(None));
+        assert_eq!(parse_numbers(b"\t\r", &mut numbers), Ok(None));
+    }
 }

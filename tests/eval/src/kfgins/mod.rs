@@ -4,8 +4,10 @@
 //! estimator's filters uses them.
 
 mod config;
+pub mod export;
 pub mod format;
 mod lines;
+pub mod pipe;
 pub mod rate;
 
 use std::io::{BufRead, Write};
@@ -77,13 +79,38 @@ gyro_scale_x_ppm,gyro_scale_y_ppm,gyro_scale_z_ppm,accel_scale_x_ppm,accel_scale
 /// Runs the estimator in `mode` over a KF-GINS IMU file and GNSS file, writing a `.nav` row
 /// for every IMU epoch once aligned (heading valid), and a CSV row beside it when `csv` is
 /// given. In the cascade's modes the primary filters work in physical units (`k_nom = 1`,
-/// nominal offset 0) on the increments' mean rates and forces.
+/// nominal offset 0) on the increments' mean rates and forces. The IMU file is read on a
+/// thread of its own ([`pipe`]), overlapped with the filter.
 ///
 /// Rows with impossible values are refused and counted in the report; a row not in the format
 /// (column count, not a number, a long line) or a read failure ends the run with an error
 /// naming the file and line, and so does a file without data rows.
 pub fn run(
-    imu: impl BufRead,
+    imu: impl BufRead + Send,
+    gnss: impl BufRead,
+    config: &KfginsConfig,
+    mode: FilterMode,
+    nav_out: &mut impl Write,
+    csv: Option<&mut dyn Write>,
+    progress: impl FnMut(f64),
+) -> anyhow::Result<RunReport> {
+    std::thread::scope(|scope| {
+        let (rows, reader) = pipe::spawn(scope, imu);
+        let report = run_rows(rows, gnss, config, mode, nav_out, csv, progress);
+        let gaps = reader
+            .join()
+            .map_err(|_| anyhow::anyhow!("the IMU file's reader thread panicked"))?;
+        report.map(|report| RunReport {
+            imu_gaps: gaps,
+            ..report
+        })
+    })
+}
+
+/// [`run`] over IMU rows from anywhere (read already, or on this thread); the report's gaps
+/// are left empty (they are the reader's).
+pub fn run_rows(
+    imu: impl IntoIterator<Item = Result<ImuRow, KfginsError>>,
     gnss: impl BufRead,
     config: &KfginsConfig,
     mode: FilterMode,
@@ -117,8 +144,7 @@ pub fn run(
     if let Some(out) = csv.as_mut() {
         writeln!(out, "{CSV_HEADER}")?;
     }
-    let mut imu_rows = ImuReader::new(imu);
-    for row in imu_rows.by_ref() {
+    for row in imu {
         let row = match row {
             Ok(row) => row,
             Err(e) if e.kind.is_refusal() => {
@@ -154,7 +180,6 @@ pub fn run(
         }
         bail!("every IMU row was refused ({})", report.imu_refused.count);
     }
-    report.imu_gaps = imu_rows.gap_summary();
     report.counters = estimator.navigator().counters();
     Ok(report)
 }
