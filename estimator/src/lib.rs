@@ -18,6 +18,7 @@ pub mod navigator;
 pub mod pipeline;
 pub mod primary;
 pub mod process;
+pub mod refusal_log;
 pub mod setup;
 pub mod state_file;
 pub mod strapdown;

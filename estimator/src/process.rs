@@ -23,6 +23,7 @@ use ins_ipc::{Receiver, Sender, ServiceLimits, create_node, iceoryx2_config, mon
 use ins_messages::{EstimatorHealth, GnssFix, NavSolution, RawImuSample};
 
 use crate::pipeline::{EstimatorPipeline, PipelineCounters, ProcessTiming};
+use crate::refusal_log::RefusalLog;
 use crate::setup;
 use crate::state_file::SavedEstimates;
 
@@ -190,7 +191,7 @@ pub fn run(options: &Options, stop: &AtomicBool) -> Result<Summary> {
         summary: Summary::default(),
         last_raw_ns: None,
         next_health_ns: 0,
-        logged: PipelineCounters::default(),
+        refusals: RefusalLog::new(),
         input_live: false,
         receive_failing: false,
     };
@@ -325,7 +326,7 @@ struct LoopState {
     summary: Summary,
     last_raw_ns: Option<u64>,
     next_health_ns: u64,
-    logged: PipelineCounters,
+    refusals: RefusalLog,
     input_live: bool,
     receive_failing: bool,
 }
@@ -425,16 +426,17 @@ impl LoopState {
             self.summary.send_errors += 1;
             tracing::debug!("publishing health: {e}");
         }
+        // Once per change of what is refused (crate::refusal_log), not at every tick.
         let counters = *pipeline.counters();
-        if counters.rejected() != self.logged.rejected()
-            || counters.timeline_restarts != self.logged.timeline_restarts
-            || counters.solutions_invalid != self.logged.solutions_invalid
-        {
-            tracing::warn!(
-                ?counters,
-                "inputs refused or timeline restarted (totals since start)"
-            );
-            self.logged = counters;
+        if let Some(active) = self.refusals.observe(now_ns, &counters) {
+            if active.is_empty() {
+                tracing::info!(?counters, "inputs no longer refused (totals since start)");
+            } else {
+                tracing::warn!(
+                    ?counters,
+                    "inputs refused or timeline restarted: {active} (totals since start)"
+                );
+            }
         }
     }
 }
