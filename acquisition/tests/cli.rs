@@ -39,14 +39,12 @@ fn bad_options_are_refused() {
     let out = Command::new(ACQ)
         .arg("--config")
         .arg(&config)
-        .args(["--iceoryx2-prefix", "not/valid"])
+        .args(["--prefix", "not/valid"])
         .output()
         .unwrap();
-    assert_eq!(out.status.code(), Some(1));
-    assert!(
-        String::from_utf8_lossy(&out.stderr).contains("not a usable prefix")
-            || String::from_utf8_lossy(&out.stderr).contains("not valid for iceoryx2")
-    );
+    // Refused by the shared option's parser (ins_ipc::cli), as a usage error.
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8_lossy(&out.stderr).contains("allowed are"));
 }
 
 #[test]

@@ -240,8 +240,8 @@ pub fn run(options: &DemoOptions, stop: &AtomicBool) -> anyhow::Result<Outcome> 
 
     let mut daemon = Vec::new();
     for (name, exe, prefix_flag) in [
-        (ACQUISITION, &exes[1], "--iceoryx2-prefix"),
-        (ESTIMATOR, &exes[2], "--iceoryx2-prefix"),
+        (ACQUISITION, &exes[1], "--prefix"),
+        (ESTIMATOR, &exes[2], "--prefix"),
         (PUBLISHER, &exes[3], "--prefix"),
     ] {
         let mut program = Program::new(

@@ -1,6 +1,7 @@
 //! The publisher: fans the navigation solution out to local consumers over iceoryx2, isolating
 //! the estimator from slow or crashed consumers, and writes it as NMEA 0183 for gpsd.
 //!
+//! - [`cli`]: the options `ins-publisher` and `ins-tap` share.
 //! - [`fanout`]: the `ins-publisher` process loop (estimator → pose service, store, NMEA).
 //! - [`pose`]: the consumer-facing pose service (`ins/pose`): history 1 for late joiners,
 //!   room for at least 32 consumers, safe overflow so that no consumer holds anyone back, an
@@ -16,6 +17,7 @@
 //! Frames and units follow `ins_messages::NavSolution`: NED navigation frame, FRD body frame,
 //! host times on `CLOCK_MONOTONIC` in ns. See `docs/publisher.md`.
 
+pub mod cli;
 pub mod client;
 pub mod fanout;
 pub mod ipc;

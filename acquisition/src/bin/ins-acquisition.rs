@@ -8,6 +8,7 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::{Context, Result};
 use clap::Parser;
 use ins_acquisition::process::{Options, Speed, run};
+use ins_ipc::cli::InstallationArgs;
 
 /// Reads the DSP board (SAMPLE and BOARD_INFO frames) and the GNSS receiver (NMEA, or gpsd's
 /// JSON), maps board time to host time, and publishes raw samples, GNSS fixes and its health
@@ -21,14 +22,9 @@ use ins_acquisition::process::{Options, Speed, run};
 #[derive(Debug, Parser)]
 #[command(name = "ins-acquisition", version, about, long_about)]
 struct Args {
-    /// The installation's configuration (TOML): ports, baud rates, ADC, GNSS source,
-    /// [iceoryx2] prefix and service names.
-    #[arg(long, value_name = "FILE")]
-    config: PathBuf,
-    /// iceoryx2 global.prefix, over the configuration's: gives a test or a second
-    /// installation its own shared-memory namespace.
-    #[arg(long, value_name = "P")]
-    iceoryx2_prefix: Option<String>,
+    /// --config FILE and --prefix P (the options every program shares).
+    #[command(flatten)]
+    installation: InstallationArgs,
     /// The DSP board's port, over board.port.
     #[arg(long, value_name = "PATH", conflicts_with = "replay")]
     dsp_port: Option<String>,
@@ -55,7 +51,7 @@ struct Args {
 }
 
 fn main() -> std::process::ExitCode {
-    init_logging();
+    ins_ipc::cli::init_logging("info");
     match main_result() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
@@ -65,15 +61,6 @@ fn main() -> std::process::ExitCode {
     }
 }
 
-fn init_logging() {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info"));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
-}
-
 fn main_result() -> Result<()> {
     let args = Args::parse();
     let stop = Arc::new(AtomicBool::new(false));
@@ -81,8 +68,8 @@ fn main_result() -> Result<()> {
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
         .context("cannot install the Ctrl-C/SIGTERM handler")?;
     let options = Options {
-        config: args.config,
-        iceoryx2_prefix: args.iceoryx2_prefix,
+        config: args.installation.config,
+        iceoryx2_prefix: args.installation.prefix.prefix,
         dsp_port: args.dsp_port,
         gnss_port: args.gnss_port,
         record: args.record,
@@ -90,4 +77,21 @@ fn main_result() -> Result<()> {
         speed: args.speed,
     };
     run(&options, &stop)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn takes_the_shared_options() {
+        for argv in ins_ipc::cli::example_command_lines("ins-acquisition", &[]) {
+            let args = Args::try_parse_from(&argv).map_err(|e| e.to_string());
+            assert_eq!(
+                args.map(|a| a.installation.prefix.prefix),
+                Ok(Some("p".to_owned())),
+                "{argv:?}"
+            );
+        }
+    }
 }

@@ -14,6 +14,7 @@ use ins_deploy::binaries::{self, ACQUISITION, ESTIMATOR, PUBLISHER};
 use ins_deploy::child::Program;
 use ins_deploy::demo::{self, DemoOptions, ViewMode};
 use ins_deploy::{check, supervisor};
+use ins_ipc::cli::InstallationArgs;
 
 /// The inertial navigation daemon's launcher.
 ///
@@ -85,12 +86,10 @@ enum Command {
     /// (RUST_LOG, default info). Under systemd, prefer the units in deploy/systemd, which
     /// restart each process and watch it with the watchdog.
     Run {
-        /// The installation's configuration (checked first; see `ins check-config`).
-        #[arg(long, value_name = "FILE")]
-        config: PathBuf,
-        /// iceoryx2 global.prefix for all three, over the configuration's.
-        #[arg(long, value_name = "P")]
-        iceoryx2_prefix: Option<String>,
+        /// --config FILE (checked first; see `ins check-config`) and --prefix P, passed to all
+        /// three (the options every program shares).
+        #[command(flatten)]
+        installation: InstallationArgs,
         /// Seconds each process has to stop after SIGTERM before it is killed.
         #[arg(long, default_value_t = 5.0)]
         stop_timeout_s: f64,
@@ -122,15 +121,6 @@ fn parse_mode(text: &str) -> Result<FilterMode, String> {
     })
 }
 
-fn init_logging(default: &str) {
-    let filter = tracing_subscriber::EnvFilter::try_from_default_env()
-        .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new(default));
-    tracing_subscriber::fmt()
-        .with_env_filter(filter)
-        .with_writer(std::io::stderr)
-        .init();
-}
-
 fn stop_flag() -> anyhow::Result<Arc<AtomicBool>> {
     let stop = Arc::new(AtomicBool::new(false));
     let flag = Arc::clone(&stop);
@@ -143,7 +133,7 @@ fn main() -> ExitCode {
     let args = Args::parse();
     let code = match args.command {
         Command::CheckConfig { file } => {
-            init_logging("warn");
+            ins_ipc::cli::init_logging("warn");
             let (report, code) = check::check(&file);
             print!("{report}");
             code
@@ -159,7 +149,7 @@ fn main() -> ExitCode {
             live,
             keep,
         } => {
-            init_logging("warn");
+            ins_ipc::cli::init_logging("warn");
             let options = DemoOptions {
                 scenario,
                 duration_s: duration,
@@ -188,17 +178,16 @@ fn main() -> ExitCode {
             }
         }
         Command::Run {
-            config,
-            iceoryx2_prefix,
+            installation,
             stop_timeout_s,
             acquisition_arg,
             estimator_arg,
             publisher_arg,
         } => {
-            init_logging("info");
+            ins_ipc::cli::init_logging("info");
             match run(
-                &config,
-                iceoryx2_prefix.as_deref(),
+                &installation.config,
+                installation.prefix.prefix.as_deref(),
                 stop_timeout_s,
                 [acquisition_arg, estimator_arg, publisher_arg],
             ) {
@@ -223,14 +212,6 @@ fn run(
     for w in config.warnings() {
         tracing::warn!("configuration: {w}");
     }
-    if let Some(p) = prefix {
-        if !ins_ipc::is_valid_prefix(p) {
-            anyhow::bail!(
-                "--iceoryx2-prefix {p:?}: allowed are 1 to {} of A-Z a-z 0-9 _ - .",
-                ins_ipc::MAX_PREFIX_BYTES
-            );
-        }
-    }
     if !(stop_timeout_s.is_finite() && stop_timeout_s > 0.0 && stop_timeout_s <= 600.0) {
         anyhow::bail!("--stop-timeout-s takes a number of seconds above 0 and up to 600");
     }
@@ -243,12 +224,7 @@ fn run(
         .map(|((name, exe), extra)| {
             let mut args: Vec<String> = vec!["--config".into(), config_path.display().to_string()];
             if let Some(p) = prefix {
-                let flag = if *name == PUBLISHER {
-                    "--prefix"
-                } else {
-                    "--iceoryx2-prefix"
-                };
-                args.push(flag.into());
+                args.push("--prefix".into());
                 args.push(p.into());
             }
             args.extend(extra);
@@ -268,4 +244,27 @@ fn run(
         }
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn run_takes_the_shared_options() {
+        for mut argv in ins_ipc::cli::example_command_lines("ins", &[]) {
+            argv.insert(1, "run".to_owned());
+            let args = Args::try_parse_from(&argv);
+            let Ok(Args {
+                command: Command::Run { installation, .. },
+            }) = args
+            else {
+                panic!("{argv:?} refused: {args:?}");
+            };
+            assert_eq!(installation.config, PathBuf::from("c.toml"));
+            assert_eq!(installation.prefix.prefix.as_deref(), Some("p"));
+        }
+        // A prefix iceoryx2 cannot take is refused by the parser, before anything starts.
+        assert!(Args::try_parse_from(["ins", "run", "--config", "c", "--prefix", "a/b"]).is_err());
+    }
 }

@@ -1,7 +1,6 @@
 //! `ins-estimator`: raw samples and GNSS fixes from acquisition in, the navigation solution
 //! and the estimator's health out, over iceoryx2. See `docs/estimator.md`, "The process".
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -9,16 +8,14 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context;
 use clap::Parser;
 use ins_estimator::process::{Options, RealtimeOptions, run};
+use ins_ipc::cli::InstallationArgs;
 
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// Installation configuration (TOML): channels, filter tuning, iceoryx2 services.
-    #[arg(long)]
-    config: PathBuf,
-    /// iceoryx2 `global.prefix`, overriding the configuration's.
-    #[arg(long)]
-    iceoryx2_prefix: Option<String>,
+    /// --config FILE and --prefix P (the options every program shares).
+    #[command(flatten)]
+    installation: InstallationArgs,
     /// Lock all memory (mlockall), as `realtime.lock_memory` does; a refusal is logged and
     /// ignored.
     #[arg(long)]
@@ -33,14 +30,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .init();
-    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    ins_ipc::cli::init_logging("info");
     let args = Args::parse();
     match start(&args) {
         Ok(()) => ExitCode::SUCCESS,
@@ -59,8 +49,8 @@ fn start(args: &Args) -> anyhow::Result<()> {
     ctrlc::set_handler(move || flag.store(true, Ordering::Relaxed))
         .context("installing the signal handler")?;
     let options = Options {
-        config: args.config.clone(),
-        iceoryx2_prefix: args.iceoryx2_prefix.clone(),
+        config: args.installation.config.clone(),
+        iceoryx2_prefix: args.installation.prefix.prefix.clone(),
         realtime: RealtimeOptions {
             mlockall: args.mlockall,
             sched_fifo: args.sched_fifo,
@@ -69,4 +59,21 @@ fn start(args: &Args) -> anyhow::Result<()> {
     };
     run(&options, &stop)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn takes_the_shared_options() {
+        for argv in ins_ipc::cli::example_command_lines("ins-estimator", &[]) {
+            let args = Args::try_parse_from(&argv).map_err(|e| e.to_string());
+            assert_eq!(
+                args.map(|a| a.installation.prefix.prefix),
+                Ok(Some("p".to_owned())),
+                "{argv:?}"
+            );
+        }
+    }
 }

@@ -1,7 +1,6 @@
 //! `ins-publisher`: fans the estimator's navigation solution out to local consumers (pose
 //! service, latest-value store) and writes it as NMEA 0183 to a serial port or pseudo-terminal.
 
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
@@ -9,31 +8,21 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use anyhow::Context;
 use clap::Parser;
 use ins_config::{Config, Iceoryx2Config};
+use ins_publisher::cli::PoseServiceArgs;
 use ins_publisher::fanout::{FanoutSettings, run};
-use ins_publisher::ipc::{create_node, iceoryx2_config};
+use ins_publisher::ipc::create_node;
 use ins_publisher::nmea_out::{DEFAULT_DEAD_RECKONING_AFTER_S, NmeaOptions};
 use ins_publisher::nmea_sink::NmeaSink;
 use ins_publisher::pose::{
-    DEFAULT_CONSUMER_BUFFER, DEFAULT_MAX_CONSUMERS, DEFAULT_POSE_SERVICE, MIN_MAX_CONSUMERS,
-    PoseLimits,
+    DEFAULT_CONSUMER_BUFFER, DEFAULT_MAX_CONSUMERS, MIN_MAX_CONSUMERS, PoseLimits,
 };
-use ins_publisher::store::DEFAULT_STORE_SERVICE;
 
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// Installation configuration (TOML): iceoryx2 settings, service names, board period.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// iceoryx2 `global.prefix`, overriding the configuration's.
-    #[arg(long)]
-    prefix: Option<String>,
-    /// Pose service to create.
-    #[arg(long, default_value = DEFAULT_POSE_SERVICE)]
-    pose_service: String,
-    /// Latest-value store (blackboard) to create.
-    #[arg(long, default_value = DEFAULT_STORE_SERVICE)]
-    store_service: String,
+    /// --config, --prefix, --pose-service, --store-service (shared with ins-tap).
+    #[command(flatten)]
+    services: PoseServiceArgs,
     /// Consumers the pose service has room for (at least 32).
     #[arg(long, default_value_t = DEFAULT_MAX_CONSUMERS as u16, value_parser = clap::value_parser!(u16).range(MIN_MAX_CONSUMERS as i64..))]
     max_consumers: u16,
@@ -59,14 +48,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    tracing_subscriber::fmt()
-        .with_writer(std::io::stderr)
-        .with_env_filter(
-            tracing_subscriber::EnvFilter::try_from_default_env()
-                .unwrap_or_else(|_| tracing_subscriber::EnvFilter::new("info")),
-        )
-        .init();
-    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    ins_ipc::cli::init_logging("info");
     match start(&Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -77,15 +59,9 @@ fn main() -> ExitCode {
 }
 
 fn start(args: &Args) -> anyhow::Result<()> {
-    let config = args
-        .config
-        .as_ref()
-        .map(Config::load)
-        .transpose()
-        .context("configuration")?;
+    let (config, iox_config) = args.services.load()?;
     let default_ipc = Iceoryx2Config::default();
     let ipc = config.as_ref().map_or(&default_ipc, Config::iceoryx2);
-    let iox_config = iceoryx2_config(ipc, args.prefix.as_deref())?;
     let stale_timeout_ns = match args.stale_ms {
         Some(ms) => ms.saturating_mul(1_000_000),
         None => FanoutSettings::stale_timeout_for_period_us(
@@ -95,8 +71,8 @@ fn start(args: &Args) -> anyhow::Result<()> {
     let settings = FanoutSettings {
         nav_service: ipc.services.nav_solution.clone(),
         estimator_health_service: ipc.services.estimator_health.clone(),
-        pose_service: args.pose_service.clone(),
-        store_service: args.store_service.clone(),
+        pose_service: args.services.pose_service.clone(),
+        store_service: args.services.store_service.clone(),
         limits: PoseLimits {
             max_consumers: usize::from(args.max_consumers),
             consumer_buffer: usize::from(args.consumer_buffer),
@@ -126,4 +102,23 @@ fn start(args: &Args) -> anyhow::Result<()> {
     let node = create_node(&iox_config, "ins-publisher")?;
     run(&node, &settings, nmea, &stop)?;
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn takes_the_shared_options() {
+        for argv in
+            ins_ipc::cli::example_command_lines("ins-publisher", &["--pose-service", "a/pose"])
+        {
+            let args = Args::try_parse_from(&argv).map_err(|e| e.to_string());
+            assert_eq!(
+                args.map(|a| a.services.installation.prefix.prefix),
+                Ok(Some("p".to_owned())),
+                "{argv:?}"
+            );
+        }
+    }
 }

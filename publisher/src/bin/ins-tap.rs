@@ -3,18 +3,16 @@
 
 use core::time::Duration;
 use std::io::Write;
-use std::path::PathBuf;
 use std::process::ExitCode;
 use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
 
 use anyhow::Context;
 use clap::{Parser, ValueEnum};
-use ins_config::{Config, Iceoryx2Config};
+use ins_publisher::cli::PoseServiceArgs;
 use ins_publisher::client::{ClientOptions, PoseClient};
-use ins_publisher::ipc::{Input, create_node, iceoryx2_config, monotonic_now_ns, service_name};
-use ins_publisher::pose::{CONSUMER_MAX_BORROWED, DEFAULT_POSE_SERVICE};
-use ins_publisher::store::DEFAULT_STORE_SERVICE;
+use ins_publisher::ipc::{Input, create_node, monotonic_now_ns, service_name};
+use ins_publisher::pose::CONSUMER_MAX_BORROWED;
 use ins_publisher::tap::{RateMeter, TapFormat, TapRow, format_row, header};
 
 #[derive(Debug, Clone, Copy, ValueEnum)]
@@ -27,18 +25,9 @@ enum Format {
 #[derive(Debug, Parser)]
 #[command(version, about)]
 struct Args {
-    /// Installation configuration (TOML), for its iceoryx2 settings.
-    #[arg(long)]
-    config: Option<PathBuf>,
-    /// iceoryx2 `global.prefix`, overriding the configuration's.
-    #[arg(long)]
-    prefix: Option<String>,
-    /// Pose service to read.
-    #[arg(long, default_value = DEFAULT_POSE_SERVICE)]
-    pose_service: String,
-    /// Latest-value store of the publisher.
-    #[arg(long, default_value = DEFAULT_STORE_SERVICE)]
-    store_service: String,
+    /// --config, --prefix, --pose-service, --store-service (shared with ins-publisher).
+    #[command(flatten)]
+    services: PoseServiceArgs,
     /// Output format.
     #[arg(long, value_enum, default_value_t = Format::Table)]
     format: Format,
@@ -59,7 +48,7 @@ struct Args {
 }
 
 fn main() -> ExitCode {
-    iceoryx2::prelude::set_log_level(iceoryx2::prelude::LogLevel::Error);
+    ins_ipc::cli::init_logging("warn");
     match run(&Args::parse()) {
         Ok(()) => ExitCode::SUCCESS,
         Err(e) => {
@@ -69,20 +58,8 @@ fn main() -> ExitCode {
     }
 }
 
-fn iceoryx2(args: &Args) -> anyhow::Result<iceoryx2::config::Config> {
-    let config = args
-        .config
-        .as_ref()
-        .map(Config::load)
-        .transpose()
-        .context("configuration")?;
-    let default_ipc = Iceoryx2Config::default();
-    let ipc = config.as_ref().map_or(&default_ipc, Config::iceoryx2);
-    Ok(iceoryx2_config(ipc, args.prefix.as_deref())?)
-}
-
 fn run(args: &Args) -> anyhow::Result<()> {
-    let config = iceoryx2(args)?;
+    let (_, config) = args.services.load()?;
     // SIGINT and SIGTERM set a flag looked at between poses (iceoryx2's own handling is off,
     // as in every process of the daemon).
     let stop = Arc::new(AtomicBool::new(false));
@@ -97,8 +74,8 @@ fn run(args: &Args) -> anyhow::Result<()> {
         return hold(&config, args, usize::from(n), &stop_rx);
     }
     let options = ClientOptions {
-        pose_service: args.pose_service.clone(),
-        store_service: args.store_service.clone(),
+        pose_service: args.services.pose_service.clone(),
+        store_service: args.services.store_service.clone(),
         rate_hz: args.rate_hz,
         node_name: "ins-tap".to_owned(),
         ..ClientOptions::default()
@@ -155,18 +132,19 @@ fn hold(
 ) -> anyhow::Result<()> {
     let n = n.min(CONSUMER_MAX_BORROWED);
     let node = create_node(config, "ins-tap-hold")?;
-    let name = service_name(&args.pose_service)?;
+    let name = service_name(&args.services.pose_service)?;
     let service = node
         .service_builder(&name)
         .publish_subscribe::<ins_messages::NavSolution>()
         .open()
-        .map_err(|e| anyhow::anyhow!("open {}: {e:?}", args.pose_service))?;
+        .map_err(|e| anyhow::anyhow!("open {}: {e:?}", args.services.pose_service))?;
     let subscriber = service
         .subscriber_builder()
         .create()
         .map_err(|e| anyhow::anyhow!("subscribe: {e:?}"))?;
     // The same service's events, to wait instead of polling.
-    let events: Input<ins_messages::NavSolution> = Input::open(&node, &args.pose_service, 1)?;
+    let events: Input<ins_messages::NavSolution> =
+        Input::open(&node, &args.services.pose_service, 1)?;
     let mut held = Vec::with_capacity(n);
     let mut stdout = std::io::stdout().lock();
     writeln!(stdout, "connected")?;
@@ -189,4 +167,22 @@ fn hold(
     let _ = stop.recv();
     drop(held);
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn takes_the_shared_options() {
+        for argv in ins_ipc::cli::example_command_lines("ins-tap", &["--store-service", "a/store"])
+        {
+            let args = Args::try_parse_from(&argv).map_err(|e| e.to_string());
+            assert_eq!(
+                args.map(|a| a.services.installation.prefix.prefix),
+                Ok(Some("p".to_owned())),
+                "{argv:?}"
+            );
+        }
+    }
 }

@@ -4,6 +4,8 @@
 //! - [`iceoryx2_config`]: the installation's iceoryx2 configuration, or the default with its
 //!   `global.prefix` set; a command-line prefix wins. [`unique_test_prefix`] isolates a test.
 //! - [`create_node`]: a node that first removes what crashed earlier runs left behind.
+//! - [`cli`]: the command-line options every program shares (`--config`, `--prefix`) and the
+//!   logging set-up.
 //! - [`sd_notify`]: systemd's readiness and watchdog notifications (no-ops outside systemd).
 //! - [`Sender`] / [`Receiver`]: a publish-subscribe service paired with an event service of
 //!   the same name, so that a reader sleeps until data comes instead of polling.
@@ -52,6 +54,7 @@ use iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateE
 use ins_messages::{Message, MessageError};
 use thiserror::Error;
 
+pub mod cli;
 pub mod sd_notify;
 
 /// Longest `global.prefix` accepted, bytes (the rule of `ins-config`).
