@@ -4,8 +4,7 @@
 //! - the IMU reader alone, from the file and from memory (rows per second of text parsed);
 //! - the in-memory replay, the baseline: the same rows, parsed beforehand, through the same
 //!   run (`kfgins::run_rows`, `offset+sensitivity`, the `.nav` rows formatted into a sink);
-//! - the whole `kfgins` run from the files, with the reader on its own thread (as `ins-eval
-//!   kfgins` runs) and on the filter's thread;
+//! - the whole `kfgins` run from the files, as `ins-eval kfgins` runs it;
 //! - the file's numbers alone through `str::parse` (the baseline) and `fast_float2`.
 //!
 //! `cargo bench -p ins-eval --bench kfgins_file`; figures in BENCHMARKS.md ("KF-GINS file
@@ -81,20 +80,18 @@ fn bench(c: &mut Criterion) {
     });
     group.bench_function("kfgins_run_from_files", |b| {
         b.iter(|| {
+            let sink = &mut std::io::sink();
             let report = kfgins::run(
                 open(&imu_path),
                 open(&gnss_path),
                 &config,
                 MODE,
-                &mut std::io::sink(),
+                sink,
                 None,
                 |_| {},
             );
             report.unwrap().nav_rows
         });
-    });
-    group.bench_function("kfgins_run_from_files_one_thread", |b| {
-        b.iter(|| over(&mut ImuReader::new(open(&imu_path))));
     });
     group.finish();
 

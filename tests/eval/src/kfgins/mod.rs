@@ -7,7 +7,6 @@ mod config;
 pub mod export;
 pub mod format;
 mod lines;
-pub mod pipe;
 pub mod rate;
 
 use std::io::{BufRead, Write};
@@ -79,14 +78,15 @@ gyro_scale_x_ppm,gyro_scale_y_ppm,gyro_scale_z_ppm,accel_scale_x_ppm,accel_scale
 /// Runs the estimator in `mode` over a KF-GINS IMU file and GNSS file, writing a `.nav` row
 /// for every IMU epoch once aligned (heading valid), and a CSV row beside it when `csv` is
 /// given. In the cascade's modes the primary filters work in physical units (`k_nom = 1`,
-/// nominal offset 0) on the increments' mean rates and forces. The IMU file is read on a
-/// thread of its own ([`pipe`]), overlapped with the filter.
+/// nominal offset 0) on the increments' mean rates and forces. The file is read on the
+/// filter's thread: the reader costs a tenth of the filter's time per row, and a reader thread
+/// made the run slower on a loaded two-core machine (BENCHMARKS.md, "KF-GINS file path").
 ///
 /// Rows with impossible values are refused and counted in the report; a row not in the format
 /// (column count, not a number, a long line) or a read failure ends the run with an error
 /// naming the file and line, and so does a file without data rows.
 pub fn run(
-    imu: impl BufRead + Send,
+    imu: impl BufRead,
     gnss: impl BufRead,
     config: &KfginsConfig,
     mode: FilterMode,
@@ -94,20 +94,15 @@ pub fn run(
     csv: Option<&mut dyn Write>,
     progress: impl FnMut(f64),
 ) -> anyhow::Result<RunReport> {
-    std::thread::scope(|scope| {
-        let (rows, reader) = pipe::spawn(scope, imu);
-        let report = run_rows(rows, gnss, config, mode, nav_out, csv, progress);
-        let gaps = reader
-            .join()
-            .map_err(|_| anyhow::anyhow!("the IMU file's reader thread panicked"))?;
-        report.map(|report| RunReport {
-            imu_gaps: gaps,
-            ..report
-        })
+    let mut reader = ImuReader::new(imu);
+    let report = run_rows(&mut reader, gnss, config, mode, nav_out, csv, progress)?;
+    Ok(RunReport {
+        imu_gaps: reader.gap_summary(),
+        ..report
     })
 }
 
-/// [`run`] over IMU rows from anywhere (read already, or on this thread); the report's gaps
+/// [`run`] over IMU rows from anywhere (a reader, or rows read already); the report's gaps
 /// are left empty (they are the reader's).
 pub fn run_rows(
     imu: impl IntoIterator<Item = Result<ImuRow, KfginsError>>,
