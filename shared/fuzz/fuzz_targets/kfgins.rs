@@ -1,8 +1,8 @@
-//! Arbitrary bytes as KF-GINS IMU and GNSS text files into the estimator's readers: no panic,
+//! Arbitrary bytes as KF-GINS IMU and GNSS text files into ins-eval's readers: no panic,
 //! no hang, every row they accept holds finite values, and each reader ends.
 #![no_main]
 
-use ins_estimator::kfgins::{GnssReader, ImuReader};
+use ins_eval::kfgins::{GnssReader, ImuReader};
 use libfuzzer_sys::fuzz_target;
 
 fuzz_target!(|data: &[u8]| {
