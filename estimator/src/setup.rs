@@ -1,5 +1,8 @@
-//! The navigator's configuration from an installation's (`ins_config::Config`), and the
-//! conversion of a raw sample's voltages to physical units with the nominal calibration.
+//! The navigator's configuration from an installation's (`ins_config::Config`), and
+//! [`nominal_rates`], a raw sample's voltages in physical units with the nominal calibration.
+//! The process does not use the latter: there the volts go to the primary filters
+//! ([`crate::cascade`]), which convert them with what they estimate; the tools use it to turn a
+//! drive's volts into physical samples.
 
 use ins_config::{Channel, ChannelRole, Config, InertialChannel, ProcessModel, SensorSet};
 use nalgebra::{Rotation3, Vector3};

@@ -1,4 +1,4 @@
-//! A hostile DSP-board capture with every fault `PROTOCOL.md` names, and the counters a correct
+//! A hostile DSP-board capture with every fault `docs/protocol.md` names, and the counters a correct
 //! reader must report for it, kept by construction (not by running a decoder).
 //!
 //! The fault injector of the simulator (issue 3) will generate such streams at random; this one

@@ -13,7 +13,7 @@ use clap::Parser;
 use ins_acquisition::dump::{Dumper, Format};
 use ins_wire::recording::{self, RecordingReader, Stream, read_up_to};
 
-/// Prints every frame of a DSP-board byte stream (PROTOCOL.md v1), then the decoder's
+/// Prints every frame of a DSP-board byte stream (docs/protocol.md v1), then the decoder's
 /// counters.
 ///
 /// The input is a raw capture of the serial line, a recording (ins-acquisition --record, or the

@@ -5,7 +5,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::diagnostic::{Allowed, Report};
 
-/// Bytes of a SAMPLE frame besides its codes (PROTOCOL.md: 30 + 4·n).
+/// Bytes of a SAMPLE frame besides its codes (docs/protocol.md: 30 + 4·n).
 pub const SAMPLE_FRAME_FIXED_BYTES: u64 = frame_len(SAMPLE_FIXED_LEN) as u64;
 /// Bytes per channel code in a SAMPLE frame.
 pub const SAMPLE_FRAME_BYTES_PER_CHANNEL: u64 = 4;

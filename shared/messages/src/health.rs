@@ -61,7 +61,7 @@ shared_constants! {
 }
 
 layout_struct! {
-    /// Counters of the DSP-board frame decoder (`PROTOCOL.md`): `ins_wire::DecoderCounters`
+    /// Counters of the DSP-board frame decoder (`docs/protocol.md`): `ins_wire::DecoderCounters`
     /// field for field, in the same order, so acquisition copies them one to one.
     pub struct DspCounters : "ins::DspCounters.v1" {
         /// Bytes fed to the decoder from the board's line.

@@ -34,7 +34,7 @@ shared_constants! {
 }
 
 message_struct! {
-    /// One SAMPLE frame of the DSP board (`PROTOCOL.md`), decoded, with its time on the
+    /// One SAMPLE frame of the DSP board (`docs/protocol.md`), decoded, with its time on the
     /// host's clock. Type name `ins::RawImuSample.v1`, 248 bytes.
     ///
     /// `header.host_time_ns` is the board time of validity mapped to host monotonic time;

@@ -1,4 +1,4 @@
-//! The two checksums of `PROTOCOL.md`: CRC-16/IBM-3740 over the header, CRC-32C over the frame.
+//! The two checksums of `docs/protocol.md`: CRC-16/IBM-3740 over the header, CRC-32C over the frame.
 
 use crc::{CRC_16_IBM_3740, CRC_32_ISCSI, Crc, Table};
 

@@ -1,6 +1,6 @@
 //! Streaming frame decoder: bytes in chunks of any size in, checked frames and counted faults out.
 //!
-//! It follows `PROTOCOL.md`'s reader rules: a frame is valid only when sync, version, `hcrc`,
+//! It follows `docs/protocol.md`'s reader rules: a frame is valid only when sync, version, `hcrc`,
 //! `len` ≤ 240 and `fcrc` all hold; an invalid candidate is abandoned one byte past its `sync0`
 //! (never skipping the length a bad header claims, since good frames may lie inside it);
 //! CRC-valid frames whose content breaks the spec are malformed but still count for `seq`

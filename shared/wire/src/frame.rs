@@ -1,4 +1,4 @@
-//! Frame layout of `PROTOCOL.md` version 1, the decoded frame types, and the encoder.
+//! Frame layout of `docs/protocol.md` version 1, the decoded frame types, and the encoder.
 //!
 //! All multi-byte fields are little-endian with no padding. A frame is
 //! `sync0 sync1 version type len(u16) seq(u32) hcrc(u16) payload[len] fcrc(u32)`.
@@ -100,7 +100,7 @@ pub struct BoardInfo {
 }
 
 impl BoardInfo {
-    /// Voltage of an ADC code: `zero_volts + code · lsb_volts` (PROTOCOL.md), in V.
+    /// Voltage of an ADC code: `zero_volts + code · lsb_volts` (docs/protocol.md), in V.
     pub fn volts(&self, code: i32) -> f64 {
         f64::from(self.zero_volts) + f64::from(code) * f64::from(self.lsb_volts)
     }
@@ -257,9 +257,9 @@ mod tests {
             .collect()
     }
 
-    /// PROTOCOL.md test vector 1.
+    /// docs/protocol.md test vector 1.
     pub(crate) const BOARD_INFO_VECTOR: &str = "a5 5a 01 02 14 00 00 00 00 00 2b 0a 02 01 10 04 24 f4 00 00 00 00 a0 38 00 00 00 00 ee ff c0 00 f9 f4 d2 bf";
-    /// PROTOCOL.md test vector 2.
+    /// docs/protocol.md test vector 2.
     pub(crate) const SAMPLE_VECTOR: &str = "a5 5a 01 01 1e 00 01 00 00 00 1f 22 24 f4 00 00 00 00 00 00 00 00 00 00 04 00 00 80 00 00 00 40 00 00 40 9c 00 00 66 66 00 00 e6 0c f9 50";
 
     pub(crate) fn vector_board_info() -> BoardInfo {

@@ -1,5 +1,5 @@
 //! What the acquisition process, the simulator and the evaluation agree on about bytes:
-//! the DSP board's frame format (`PROTOCOL.md` version 1) with its encoder and streaming
+//! the DSP board's frame format (`docs/protocol.md` version 1) with its encoder and streaming
 //! decoder, and the recording format that keeps a drive's raw byte streams for replay.
 //!
 //! Nothing here does I/O on ports; the decoder takes bytes, the recording reader and writer

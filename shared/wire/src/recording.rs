@@ -34,7 +34,7 @@ pub const MAX_CHUNK_LEN: usize = 1024 * 1024;
 /// Which byte stream a chunk belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
 pub enum Stream {
-    /// The DSP board's serial line (`PROTOCOL.md` frames).
+    /// The DSP board's serial line (`docs/protocol.md` frames).
     Dsp,
     /// The GNSS receiver's serial line (NMEA 0183).
     Gnss,

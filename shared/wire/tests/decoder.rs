@@ -1,4 +1,4 @@
-//! The decoder against PROTOCOL.md: its test vectors, each reader rule, and properties over
+//! The decoder against docs/protocol.md: its test vectors, each reader rule, and properties over
 //! generated streams (garbage, corruption, chunking, removed frames, random bytes).
 
 #![allow(clippy::unwrap_used, clippy::panic, missing_docs)] // test code

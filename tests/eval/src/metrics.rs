@@ -132,6 +132,9 @@ pub struct Summary {
     pub outage_end_m: Vec<f64>,
     /// Horizontal sigma claimed at the end of each outage, m.
     pub outage_end_claimed_m: Vec<f64>,
+    /// Per outage, from its end to the time of validity of the first fix fused after it, s
+    /// (infinite: none was): at 1 Hz, 2 s means the third fix after the outage was taken.
+    pub outage_recovery_s: Vec<f64>,
     /// RMS velocity error (3-D), m/s.
     pub velocity_rms_mps: f64,
     /// RMS heading error, rad.
@@ -210,7 +213,16 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
     let mut outage_max_m = Vec::new();
     let mut outage_end_m = Vec::new();
     let mut outage_end_claimed_m = Vec::new();
+    let mut outage_recovery_s = Vec::new();
     for &(a, b) in outages {
+        let fused_after = errors
+            .iter()
+            .filter(|e| e.time_s >= b && is_aided(e))
+            .map(|e| e.time_s - e.dead_reckoning_s)
+            .find(|&fused_s| fused_s >= b - 1e-6);
+        if errors.last().is_some_and(|e| e.time_s > b) {
+            outage_recovery_s.push(fused_after.map_or(f64::INFINITY, |t| t - b));
+        }
         let within: Vec<&&EpochError> = aligned
             .iter()
             .filter(|e| e.time_s > a && e.time_s < b)
@@ -238,6 +250,7 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
         outage_max_m,
         outage_end_m,
         outage_end_claimed_m,
+        outage_recovery_s,
         velocity_rms_mps: rms(&mut aligned.iter().map(|e| e.vel_ned_mps.norm())),
         heading_rms_rad: rms(&mut aligned.iter().map(|e| e.heading_rad)),
         claimed_heading_rms_rad: rms(&mut aligned.iter().map(|e| e.claimed_heading_rad)),
@@ -406,4 +419,51 @@ err_sg_x_pct,err_sg_y_pct,err_sg_z_pct,sigma_sg_z_pct,err_sa_x_pct,err_sa_y_pct,
         )?;
     }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// An aligned epoch at `time_s` whose last fused fix is `fused_s` (None: GNSS not aided).
+    fn epoch(time_s: f64, fused_s: Option<f64>) -> EpochError {
+        let aided = fused_s.map_or(0, |_| status::GNSS_AIDED);
+        EpochError {
+            time_s,
+            pos_ned_m: Vector3::new(3.0, 4.0, 0.0),
+            vel_ned_mps: Vector3::zeros(),
+            att_rad: Vector3::zeros(),
+            heading_rad: 0.0,
+            roll_rad: 0.0,
+            pitch_rad: 0.0,
+            claimed_horizontal_m: 5.0,
+            claimed_heading_rad: 0.01,
+            nees: [3.0; 3],
+            status: status::HEADING_VALID | status::POSITION_VALID | aided,
+            dead_reckoning_s: fused_s.map_or(100.0, |f| time_s - f),
+            sensor: SensorErrors::default(),
+            sensor_sigma: [Vector3::zeros(); 4],
+        }
+    }
+
+    #[test]
+    fn recovery_is_the_first_fix_fused_after_the_outage() {
+        // Outage 10..20 s; fixes at 20 and 21 rejected, the one at 22 fused.
+        let mut errors: Vec<EpochError> =
+            (0..10).map(|t| epoch(t as f64, Some(t as f64))).collect();
+        errors.extend((10..22).map(|t| epoch(t as f64, None)));
+        errors.extend((22..30).map(|t| epoch(t as f64, Some(22.0))));
+        let s = summarise(&errors, &[(10.0, 20.0)]);
+        assert_eq!(s.outage_recovery_s, vec![2.0]);
+        // Still aided at the outage's end from a fix before it: that is no recovery.
+        let mut stale: Vec<EpochError> = (0..21).map(|t| epoch(t as f64, Some(9.5))).collect();
+        stale.push(epoch(21.0, Some(21.0)));
+        let s = summarise(&stale, &[(10.0, 20.0)]);
+        assert_eq!(s.outage_recovery_s, vec![1.0]);
+        // Never recovered.
+        let never: Vec<EpochError> = (0..30).map(|t| epoch(t as f64, None)).collect();
+        let s = summarise(&never, &[(10.0, 20.0)]);
+        assert_eq!(s.outage_recovery_s, vec![f64::INFINITY]);
+        assert!((s.outage_max_m[0] - 5.0).abs() < 1e-12);
+    }
 }

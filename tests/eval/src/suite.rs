@@ -9,9 +9,8 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context as _;
-use ins_config::{Config, FilterMode};
-use ins_estimator::estimator::{Estimator, physical_values};
-use ins_estimator::setup::physical_channels;
+use ins_config::Config;
+use ins_estimator::estimator::physical_values;
 use ins_sim::realism::GnssProfile;
 use ins_sim::scenario::Scenario;
 
@@ -208,6 +207,9 @@ pub struct Outcome {
     pub aided_rms_m: f64,
     /// Largest horizontal error within any outage, m.
     pub outage_max_m: f64,
+    /// Longest time from an outage's end to the first fix fused after it, s
+    /// ([`metrics::Summary::outage_recovery_s`]).
+    pub recovery_s: f64,
     /// RMS heading error, degrees.
     pub heading_rms_deg: f64,
     /// Mean position NEES (3 is consistent).
@@ -246,6 +248,11 @@ pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow:
             .iter()
             .copied()
             .fold(f64::NAN, f64::max),
+        recovery_s: summary
+            .outage_recovery_s
+            .iter()
+            .copied()
+            .fold(f64::NAN, f64::max),
         heading_rms_deg: summary.heading_rms_rad.to_degrees(),
         nees_position: summary.nees_mean[0],
         align_s: summary.aligned_at_s.unwrap_or(f64::INFINITY),
@@ -271,16 +278,10 @@ fn record(
     ));
 }
 
-/// The estimator as `ins-eval kfgins` makes it without `--config`, on the drive's samples in
+/// The estimator as `ins-eval kfgins` makes it without `--config` and `--mode`, on the drive's samples in
 /// physical units.
 fn run_with_defaults(drive: &Drive) -> anyhow::Result<(Vec<EpochError>, u64, u64)> {
-    let defaults = KfginsConfig::default();
-    let mut estimator = Estimator::new(
-        defaults.navigator_config(),
-        &physical_channels(&defaults.gyro_figures(), &defaults.accel_figures()),
-        FilterMode::OffsetAndSensitivity,
-    )
-    .context("the default GNSS gate probability must be in (0, 1)")?;
+    let mut estimator = KfginsConfig::default().estimator(crate::kfgins::DEFAULT_MODE)?;
     let mut errors = Vec::with_capacity(drive.imu.len());
     let mut frozen = FrozenCounter::default();
     let mut next_fix = 0;
@@ -379,8 +380,9 @@ pub fn median_and_worst(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
 /// The suite's table in markdown: one row per profile, each figure as `median / worst`.
 pub fn table(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> String {
     let mut out = String::from(
-        "| profile | seeds | aided hor. RMS, m | outage max, m | heading RMS, ° | pos. NEES | \
-         align, s | resets | frozen |\n| --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
+        "| profile | seeds | aided hor. RMS, m | outage max, m | recovery, s | heading RMS, ° | \
+         pos. NEES | align, s | resets | frozen |\n\
+         | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (profile, runs) in profiles.iter().zip(outcomes) {
         let cell = |f: &dyn Fn(&Outcome) -> f64, digits: usize| {
@@ -397,17 +399,71 @@ pub fn table(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> String {
             format!("{} / {}", show(median), show(worst))
         };
         out.push_str(&format!(
-            "| {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
+            "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             profile.name(),
             runs.len(),
             cell(&|o| o.aided_rms_m, 2),
             cell(&|o| o.outage_max_m, 1),
+            cell(&|o| o.recovery_s, 1),
             cell(&|o| o.heading_rms_deg, 2),
             cell(&|o| o.nees_position, 1),
             cell(&|o| o.align_s, 1),
             cell(&|o| o.resets as f64, 0),
             cell(&|o| o.frozen as f64, 0),
         ));
+    }
+    out
+}
+
+/// Longest time from an outage's end to the first fix fused after it that issue 12 allows:
+/// three fixes at 1 Hz, s.
+pub const RECOVERY_LIMIT_S: f64 = 3.0;
+
+/// How much worse the aided RMS may be without a configuration than with it (per seed).
+pub const DEFAULTS_RATIO_LIMIT: f64 = 1.5;
+
+/// What fails issue 12's criteria, one line per profile and criterion (empty: all hold): every
+/// seed aligns, none freezes, every outage is recovered within [`RECOVERY_LIMIT_S`], and a
+/// profile without configuration has, seed by seed, an aided RMS within
+/// [`DEFAULTS_RATIO_LIMIT`] of the same profile configured (when that profile is in the grid).
+pub fn failures(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> Vec<String> {
+    let mut out = Vec::new();
+    for (profile, runs) in profiles.iter().zip(outcomes) {
+        let name = profile.name();
+        let worst = |f: &dyn Fn(&Outcome) -> f64| median_and_worst(runs.iter().map(f)).1;
+        if worst(&|o| o.align_s).is_infinite() {
+            out.push(format!("{name}: a seed never aligned"));
+        }
+        if worst(&|o| o.frozen as f64) > 0.0 {
+            out.push(format!("{name}: frozen epochs"));
+        }
+        let recovery = worst(&|o| o.recovery_s);
+        if recovery > RECOVERY_LIMIT_S {
+            out.push(format!(
+                "{name}: an outage recovered after {recovery:.1} s (limit {RECOVERY_LIMIT_S} s)"
+            ));
+        }
+        if profile.configured {
+            continue;
+        }
+        let configured = Profile {
+            configured: true,
+            ..profile.clone()
+        };
+        let Some(k) = profiles.iter().position(|p| *p == configured) else {
+            continue;
+        };
+        let ratio = median_and_worst(
+            runs.iter()
+                .zip(&outcomes[k])
+                .map(|(d, c)| d.aided_rms_m / c.aided_rms_m),
+        )
+        .1;
+        if ratio > DEFAULTS_RATIO_LIMIT {
+            out.push(format!(
+                "{name}: aided RMS {ratio:.2}x the configured run's (limit {DEFAULTS_RATIO_LIMIT}x)"
+            ));
+        }
     }
     out
 }
@@ -424,6 +480,47 @@ mod tests {
         assert_eq!(median_and_worst([1.0, f64::INFINITY, 2.0]).1, f64::INFINITY);
         assert_eq!(median_and_worst([1.0, f64::NAN]).1, f64::INFINITY);
         assert!(median_and_worst([]).0.is_nan());
+    }
+
+    fn outcome(aided_rms_m: f64) -> Outcome {
+        Outcome {
+            aided_rms_m,
+            outage_max_m: 20.0,
+            recovery_s: 1.0,
+            heading_rms_deg: 1.0,
+            nees_position: 3.0,
+            align_s: 30.0,
+            resets: 0,
+            frozen: 0,
+        }
+    }
+
+    #[test]
+    fn failures_name_each_criterion() {
+        let configured = default_grid()[0].clone();
+        assert!(configured.configured);
+        let defaults = Profile {
+            configured: false,
+            ..configured.clone()
+        };
+        let profiles = [configured, defaults];
+        let good = vec![
+            vec![outcome(2.0), outcome(3.0)],
+            vec![outcome(2.9), outcome(4.4)],
+        ];
+        assert!(failures(&profiles, &good).is_empty());
+
+        let mut bad = good.clone();
+        bad[0][1].frozen = 3;
+        bad[0][0].align_s = f64::INFINITY;
+        bad[1][0].recovery_s = 4.0;
+        // 3.1 m against 2 m configured on the same seed: 1.55x.
+        bad[1][0].aided_rms_m = 3.1;
+        let found = failures(&profiles, &bad);
+        assert_eq!(found.len(), 4, "{found:?}");
+        for what in ["never aligned", "frozen", "recovered after 4.0 s", "1.55x"] {
+            assert!(found.iter().any(|f| f.contains(what)), "{what}: {found:?}");
+        }
     }
 
     #[test]

@@ -1,4 +1,4 @@
-//! The DSP board: frames each ADC conversion as `PROTOCOL.md` (version 1) says.
+//! The DSP board: frames each ADC conversion as `docs/protocol.md` (version 1) says.
 //!
 //! The board's crystal runs fast or slow against true time by `clock_error_ppm`
 //! (`t_board = t_true · (1 + ppm·10⁻⁶)` from its reset), so a reader must learn the rate of the

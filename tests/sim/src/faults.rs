@@ -9,7 +9,7 @@
 //! and passes them through or spoils them, and applies the board-side faults to the [`Board`].
 //! [`DspFaultInjector::expected`] gives the `ins_wire::DecoderCounters` a reader of everything
 //! written so far must report. It keeps them by its own bookkeeping, from what it emitted and
-//! the reader rules of `PROTOCOL.md` (as `docs/protocol.md` reads them), never by running a
+//! the reader rules of `docs/protocol.md`, never by running a
 //! decoder, so a test that feeds the output to `ins_wire::Decoder` checks one against the
 //! other.
 //!
@@ -652,7 +652,7 @@ fn split_frame(input: &[u8], offset: usize) -> Result<(InFrame<'_>, &[u8]), Fram
     Ok((frame, &input[total..]))
 }
 
-/// The reader rules of `PROTOCOL.md` over the `seq`, `t_us` and flags of the frames that
+/// The reader rules of `docs/protocol.md` over the `seq`, `t_us` and flags of the frames that
 /// arrive CRC-valid (docs/protocol.md, "Reader rules").
 #[derive(Debug, Clone, Copy, Default)]
 struct ReaderModel {

@@ -23,7 +23,7 @@ use rand_distr::StandardNormal;
 use crate::realism::ImuEffects;
 use crate::truth::TruthState;
 
-/// Most channels a board carries (`PROTOCOL.md`: `n` is 1 to 16).
+/// Most channels a board carries (`docs/protocol.md`: `n` is 1 to 16).
 pub const MAX_CHANNELS: usize = ins_wire::frame::MAX_CHANNELS;
 
 /// Generator stream of the sensor noise: each channel draws from its own ChaCha stream of a
@@ -65,7 +65,7 @@ pub struct Adc {
 }
 
 impl Adc {
-    /// The ADC of `PROTOCOL.md`'s test vector: 16 bits over 0 to 5 V. Used when the
+    /// The ADC of `docs/protocol.md`'s test vector: 16 bits over 0 to 5 V. Used when the
     /// configuration has no `[board.adc]`.
     pub const DEFAULT: Adc = Adc {
         bits: 16,

@@ -59,7 +59,7 @@ enum Command {
         /// fixed, offset, offset+sensitivity (the paper's cascade: primary filters per axis
         /// in physical units) or joint (the navigation filter estimates the sensor errors;
         /// the default here: on six-axis data it measures best, docs/decisions.md).
-        #[arg(long, default_value = "joint", value_parser = parse_mode)]
+        #[arg(long, default_value = kfgins::DEFAULT_MODE.name(), value_parser = parse_mode)]
         mode: FilterMode,
     },
     /// A recording (`ins-acquisition --record`, `ins-sim --recording`) through the
@@ -562,6 +562,19 @@ fn run_suite(
         started.elapsed().as_secs_f64()
     );
     print!("{}", suite::table(&profiles, &outcomes));
+    let failures = suite::failures(&profiles, &outcomes);
+    if failures.is_empty() {
+        println!(
+            "\nIssue 12's criteria hold on every profile (aligned, not frozen, recovered within {} s, defaults within {}x).",
+            suite::RECOVERY_LIMIT_S,
+            suite::DEFAULTS_RATIO_LIMIT
+        );
+    } else {
+        println!("\nCriteria that fail:");
+        for f in &failures {
+            println!("- {f}");
+        }
+    }
     Ok(())
 }
 

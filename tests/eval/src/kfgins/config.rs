@@ -2,10 +2,11 @@
 //! and the primary filters' configuration.
 
 use anyhow::bail;
-use ins_config::ProcessModel;
+use ins_config::{FilterMode, ProcessModel};
 use ins_estimator::eskf::ErrorProcess;
+use ins_estimator::estimator::Estimator;
 use ins_estimator::navigator::NavigatorConfig;
-use ins_estimator::setup::PhysicalFigures;
+use ins_estimator::setup::{PhysicalFigures, physical_channels};
 use nalgebra::{Rotation3, Vector3};
 use serde::{Deserialize, Serialize};
 
@@ -169,6 +170,17 @@ impl KfginsConfig {
             bail!("gnss_gate_probability must be in [0.5, 1), got {p}");
         }
         Ok(())
+    }
+
+    /// The estimator `ins-eval kfgins` runs in `mode`: the navigator of
+    /// [`KfginsConfig::navigator_config`], the primary filters on samples in physical units.
+    pub fn estimator(&self, mode: FilterMode) -> anyhow::Result<Estimator> {
+        Estimator::new(
+            self.navigator_config(),
+            &physical_channels(&self.gyro_figures(), &self.accel_figures()),
+            mode,
+        )
+        .ok_or_else(|| anyhow::anyhow!("the GNSS gate probability must be in (0, 1)"))
     }
 
     /// The navigator's configuration for these figures.

@@ -11,13 +11,12 @@ pub mod rate;
 
 use std::io::{BufRead, Write};
 
-use anyhow::{Context as _, bail};
+use anyhow::bail;
 use ins_config::FilterMode;
 use ins_estimator::estimator::{Estimator, physical_values};
 use ins_estimator::navigator::{
     GnssPosition, GnssSample, GnssVelocity, ImuData, NavigatorCounters, Solution, status,
 };
-use ins_estimator::setup::physical_channels;
 use nalgebra::Vector3;
 
 pub use config::{ImuFigures, KfginsConfig};
@@ -29,6 +28,10 @@ pub use rate::{GapSummary, RATE_WINDOW, RateCheck};
 
 /// How many refused rows of each file a report keeps to show (the others are counted).
 pub const LISTED_REFUSALS: usize = 10;
+
+/// The filter `ins-eval kfgins` runs without `--mode`: the joint filter, which measures best on
+/// six-axis files (docs/decisions.md).
+pub const DEFAULT_MODE: FilterMode = FilterMode::Joint;
 
 /// Rows of a file refused for impossible values (`KfginsErrorKind::is_refusal`).
 #[derive(Debug, Clone, PartialEq, Default)]
@@ -113,12 +116,7 @@ pub fn run_rows(
     mut csv: Option<&mut dyn Write>,
     mut progress: impl FnMut(f64),
 ) -> anyhow::Result<RunReport> {
-    let mut estimator = Estimator::new(
-        config.navigator_config(),
-        &physical_channels(&config.gyro_figures(), &config.accel_figures()),
-        mode,
-    )
-    .context("the GNSS gate probability must be in (0, 1)")?;
+    let mut estimator = config.estimator(mode)?;
     let mut report = RunReport {
         imu_rows: 0,
         imu_refused: Refusals::default(),

@@ -19,7 +19,7 @@ use ins_sim::scenario::Scenario;
 const DEFAULT_CONFIG: &str =
     include_str!("../../../../deploy/config/paper-adxl05-gyrostar-16hz.toml");
 
-/// Simulates the DSP board (PROTOCOL.md frames of ADC codes) and a GNSS receiver (NMEA 0183)
+/// Simulates the DSP board (docs/protocol.md frames of ADC codes) and a GNSS receiver (NMEA 0183)
 /// on a vehicle or test bench whose true motion it knows, and writes the byte streams, a
 /// recording and the truth.
 ///
