@@ -263,5 +263,6 @@ impl Navigator {
         }
         self.filter.set_covariance(p);
         self.last_gnss_fused_s = Some(fix.time_s);
+        self.last_position_fused_s = Some(fix.time_s);
     }
 }

@@ -338,6 +338,9 @@ pub struct Navigator {
     next_roll_level_s: f64,
     next_zero_rate_s: f64,
     last_gnss_fused_s: Option<f64>,
+    /// Time of the last position fix fused (or reset to), s: a velocity fused meanwhile does
+    /// not end an outage of position.
+    last_position_fused_s: Option<f64>,
     last_position_fix_s: Option<f64>,
     gnss_rejected_since_s: Option<f64>,
     degraded_until_s: f64,
@@ -420,6 +423,7 @@ impl Navigator {
             next_roll_level_s: f64::NEG_INFINITY,
             next_zero_rate_s: f64::NEG_INFINITY,
             last_gnss_fused_s: None,
+            last_position_fused_s: None,
             last_position_fix_s: None,
             gnss_rejected_since_s: None,
             degraded_until_s: f64::NEG_INFINITY,

@@ -26,7 +26,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
     DEGRADED_HOLD_S, GnssPosition, GnssVelocity, MAX_PLAUSIBLE_POSITION_VAR_M2,
-    MAX_PLAUSIBLE_SPEED_MPS, Navigator, Phase, set_uncorrelated,
+    MAX_PLAUSIBLE_SPEED_MPS, Navigator, Phase, set_uncorrelated, wrap_pi,
 };
 use crate::earth;
 use crate::eskf::{ATT, GYRO_BIAS, N, POS, SensorErrors, VEL};
@@ -57,10 +57,61 @@ const PLAUSIBLE_HEIGHT_M: (f64, f64) = (-1_000.0, 10_000.0);
 /// bias m/s², scale factors.
 const PLAUSIBLE_SENSOR: [f64; 3] = [0.35, 5.0, 0.5];
 
-/// Position fixes rejected in a row: time (s), horizontal innovation (m) and sigma (m).
+/// The filter's own error acceleration allowed for when three fixes must lie on a line, m/s²:
+/// after a long outage a heading 15° off in a 0.5 g turn, or a tilt of 15°. Over three fixes
+/// at 1 Hz it moves the middle one by 1.25 m, far less than a receiver's jumps.
+const ERROR_ACCEL_ALLOWANCE_MPS2: f64 = 2.5;
+
+/// One rejected position fix.
+#[derive(Debug, Clone, Copy, Default)]
+struct Rejected {
+    time_s: f64,
+    /// Innovation (estimate minus fix), NED, m.
+    z: Vector3<f64>,
+    /// The fix's horizontal sigma, m.
+    sigma_m: f64,
+    /// How fast the filter's error may grow by its own account: [`DRIFT_ALLOWANCE_MPS`] plus
+    /// three of its horizontal velocity sigmas, m/s.
+    drift_mps: f64,
+    /// The fix's latitude and longitude, rad.
+    lat_lon_rad: (f64, f64),
+    /// The receiver's horizontal velocity with its sigma, when it gave one, m/s.
+    velocity_ne_mps: Option<(f64, f64, f64)>,
+}
+
+impl Rejected {
+    /// Whether the receiver agrees with itself between `self` and the later `next`: the
+    /// position moved by the mean of its two velocities times the time between, within the
+    /// `gate` of the positions' and the velocities' noise (and half the allowance for an
+    /// acceleration between them). A filter far off after an outage says nothing about that;
+    /// a receiver's jump shows as a move its Doppler velocity does not make.
+    fn receiver_agrees(&self, next: &Rejected, gate: f64) -> bool {
+        let (Some(v1), Some(v2)) = (self.velocity_ne_mps, next.velocity_ne_mps) else {
+            return false;
+        };
+        let dt_s = next.time_s - self.time_s;
+        if !(dt_s > 0.0 && dt_s <= OUTAGE_S) {
+            return false;
+        }
+        let r_m = earth::meridian_radius_m(self.lat_lon_rad.0);
+        let moved_n = (next.lat_lon_rad.0 - self.lat_lon_rad.0) * r_m;
+        let moved_e = wrap_pi(next.lat_lon_rad.1 - self.lat_lon_rad.1)
+            * earth::transverse_radius_m(self.lat_lon_rad.0)
+            * self.lat_lon_rad.0.cos();
+        let off_m = (moved_n - 0.5 * (v1.0 + v2.0) * dt_s)
+            .hypot(moved_e - 0.5 * (v1.1 + v2.1) * dt_s)
+            - 0.5 * ERROR_ACCEL_ALLOWANCE_MPS2 * dt_s * dt_s;
+        let var = self.sigma_m.powi(2)
+            + next.sigma_m.powi(2)
+            + (0.5 * dt_s).powi(2) * (v1.2.powi(2) + v2.2.powi(2));
+        off_m.max(0.0).powi(2) <= gate * var
+    }
+}
+
+/// Position fixes rejected in a row.
 #[derive(Debug, Clone, Copy, Default)]
 pub(super) struct Rejections {
-    items: [(f64, Vector3<f64>, f64); REJECTIONS],
+    items: [Rejected; REJECTIONS],
     len: usize,
     /// Whether the first of them was off by no more than the filter could have drifted since
     /// the last fix it fused. When not, the receiver jumped (multipath): a filter that fused a
@@ -74,31 +125,51 @@ impl Rejections {
         self.len = 0;
     }
 
-    fn push(&mut self, time_s: f64, z: Vector3<f64>, sigma_m: f64, drift_allowance_m: f64) {
+    fn push(&mut self, item: Rejected, drift_allowance_m: f64) {
         if self.len == 0 {
-            self.onset_plausible = z.xy().norm() <= 4.0 * sigma_m + drift_allowance_m;
+            self.onset_plausible = item.z.xy().norm() <= 4.0 * item.sigma_m + drift_allowance_m;
         }
         if self.len == REJECTIONS {
             self.items.copy_within(1.., 0);
             self.len -= 1;
         }
-        self.items[self.len] = (time_s, z, sigma_m);
+        self.items[self.len] = item;
         self.len += 1;
     }
 
-    /// Whether the last `n` rejected fixes agree with each other: each pair's horizontal
-    /// innovations differ within the 2-degree-of-freedom `gate` of their combined noise, plus
-    /// the filter's drift over the time between them.
+    /// Whether the last `n` rejected fixes agree with each other within the 2-degree-of-freedom
+    /// `gate` of their noise. Two agree when the receiver agrees with itself
+    /// ([`Rejected::receiver_agrees`]), or when their horizontal innovations differ by no more
+    /// than the filter may have drifted between them (its velocity error, by its own sigma);
+    /// three or more when each inner one lies on the line through its neighbours, allowing
+    /// for an error acceleration of [`ERROR_ACCEL_ALLOWANCE_MPS2`]: a filter with a wrong
+    /// velocity, however wrong, drifts along a line, a receiver's jumps do not.
     fn consistent(&self, n: usize, gate: f64) -> bool {
-        if self.len < n || !self.onset_plausible {
+        if n < 2 || self.len < n || !self.onset_plausible {
             return false;
         }
         let recent = &self.items[self.len - n..self.len];
-        recent.iter().enumerate().all(|(i, a)| {
-            recent[i + 1..].iter().all(|b| {
-                let apart_m = (a.1 - b.1).xy().norm() - DRIFT_ALLOWANCE_MPS * (b.0 - a.0).abs();
-                apart_m.max(0.0).powi(2) <= gate * (a.2 * a.2 + b.2 * b.2)
-            })
+        if n == 2 {
+            let (a, b) = (&recent[0], &recent[1]);
+            if a.receiver_agrees(b, gate) {
+                return true;
+            }
+            let apart_m = (a.z - b.z).xy().norm()
+                - a.drift_mps.max(b.drift_mps) * (b.time_s - a.time_s).abs();
+            return apart_m.max(0.0).powi(2) <= gate * (a.sigma_m.powi(2) + b.sigma_m.powi(2));
+        }
+        recent.windows(3).all(|w| {
+            let (a, b, c) = (&w[0], &w[1], &w[2]);
+            let span_s = c.time_s - a.time_s;
+            if span_s <= 0.0 {
+                return false;
+            }
+            // b's innovation against the line through a's and c's, and its variance.
+            let f = (b.time_s - a.time_s) / span_s;
+            let off_m = (b.z - (a.z + (c.z - a.z) * f)).xy().norm()
+                - 0.5 * ERROR_ACCEL_ALLOWANCE_MPS2 * (b.time_s - a.time_s) * (c.time_s - b.time_s);
+            let var = b.sigma_m.powi(2) + ((1.0 - f) * a.sigma_m).powi(2) + (f * c.sigma_m).powi(2);
+            off_m.max(0.0).powi(2) <= gate * var
         })
     }
 }
@@ -168,20 +239,39 @@ impl Navigator {
         }
         if accepted {
             self.rejections.clear();
+            self.last_position_fused_s = Some(time_s);
             return false;
         }
-        let since_fused_s = self.last_gnss_fused_s.map_or(f64::INFINITY, |t| time_s - t);
+        let since_fused_s = self
+            .last_position_fused_s
+            .map_or(f64::INFINITY, |t| time_s - t);
         let p = self.filter.covariance();
         let velocity_sigma = (p[(VEL, VEL)] + p[(VEL + 1, VEL + 1)]).max(0.0).sqrt();
         let drift_m = (DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma) * since_fused_s
             + 3.0 * (p[(POS, POS)] + p[(POS + 1, POS + 1)]).max(0.0).sqrt();
-        self.rejections.push(time_s, z, sigma_m, drift_m);
+        let rejected = Rejected {
+            time_s,
+            z,
+            sigma_m,
+            drift_mps: DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma,
+            lat_lon_rad: (position.lat_rad, position.lon_rad),
+            velocity_ne_mps: velocity.map(|v| {
+                let sigma = v
+                    .sigma_ned_mps
+                    .map_or(self.config.gnss_velocity_sigma_mps, |s| s.x.max(s.y));
+                (v.vel_ned_mps.x, v.vel_ned_mps.y, sigma)
+            }),
+        };
+        self.rejections.push(rejected, drift_m);
+        // After an outage the first two that agree suffice, or three on a line; otherwise
+        // three on a line.
         let after_outage = since_fused_s >= OUTAGE_S;
-        let needed = if after_outage { 2 } else { REJECTIONS };
+        let agree = (after_outage && self.rejections.consistent(2, self.gate_2))
+            || self.rejections.consistent(REJECTIONS, self.gate_2);
         let persisting = self
             .gnss_rejected_since_s
             .is_some_and(|since| time_s - since >= self.config.gnss_reject_reset_s);
-        if !(self.rejections.consistent(needed, self.gate_2) || persisting) {
+        if !(agree || persisting) {
             return false;
         }
         let (count, first_s) = self.recent_recoveries;
@@ -308,6 +398,9 @@ impl Navigator {
         self.gnss_rejected_since_s = None;
         self.rejections.clear();
         self.position_confirmed = true;
+        // The solution now stands on this fix: it is GNSS-aided from here (with RESET set).
+        self.last_gnss_fused_s = Some(time_s);
+        self.last_position_fused_s = Some(time_s);
         self.counters.filter_resets += 1;
         self.counters.gnss_recoveries += 1;
         self.reset_until_s = time_s + DEGRADED_HOLD_S;
@@ -331,6 +424,7 @@ impl Navigator {
         self.rejections.clear();
         self.gnss_rejected_since_s = None;
         self.last_gnss_fused_s = None;
+        self.last_position_fused_s = None;
         self.track.clear();
         self.detector.restart();
         self.standstill = false;
@@ -382,6 +476,7 @@ impl Navigator {
         // The restored state is the last good one's, not this instant's.
         self.position_confirmed = false;
         self.last_gnss_fused_s = None;
+        self.last_position_fused_s = None;
         self.rejections.clear();
         self.reset_until_s = time_s + DEGRADED_HOLD_S;
         self.predictor_dirty = true;
@@ -415,20 +510,72 @@ impl Navigator {
 mod tests {
     use super::*;
 
+    fn rejected(time_s: f64, north_m: f64, drift_mps: f64) -> Rejected {
+        Rejected {
+            time_s,
+            z: Vector3::new(north_m, -3.0, 0.0),
+            sigma_m: 2.0,
+            drift_mps,
+            lat_lon_rad: (0.8, 0.2),
+            velocity_ne_mps: None,
+        }
+    }
+
+    #[test]
+    pub(super) fn a_receiver_agrees_with_itself_when_it_moves_as_its_velocity_says() {
+        let gate = 13.8;
+        let r_m = earth::meridian_radius_m(0.8);
+        // 15 m/s north for a second, the second fix 15.5 m further: it agrees.
+        let at = |t: f64, north_m: f64| Rejected {
+            lat_lon_rad: (0.8 + north_m / r_m, 0.2),
+            velocity_ne_mps: Some((15.0, 0.0, 0.3)),
+            ..rejected(t, 500.0, 3.0)
+        };
+        assert!(at(0.0, 0.0).receiver_agrees(&at(1.0, 15.5), gate));
+        // A jump of 30 m against what its velocity says: no.
+        assert!(!at(0.0, 0.0).receiver_agrees(&at(1.0, 45.0), gate));
+        // Without velocity it cannot tell.
+        let plain = rejected(1.0, 500.0, 3.0);
+        assert!(!at(0.0, 0.0).receiver_agrees(&plain, gate));
+        // Two such fixes after an outage are consistent however far the filter drifted.
+        let mut r = Rejections::default();
+        r.push(at(0.0, 0.0), 1000.0);
+        r.push(
+            Rejected {
+                z: Vector3::new(900.0, 0.0, 0.0),
+                ..at(1.0, 15.5)
+            },
+            1000.0,
+        );
+        assert!(r.consistent(2, gate));
+    }
+
     #[test]
     pub(super) fn fixes_that_agree_are_consistent_and_jumps_are_not() {
         let gate = 13.8; // χ²(2) at 0.999
         let mut r = Rejections::default();
-        // The filter 40 m off, drifting 1 m/s: three fixes with 2 m of noise agree.
+        // The filter 40 m off, drifting 1 m/s: three fixes with 2 m of noise agree
         // (after an outage: it could have drifted 100 m).
         for (k, noise) in [(0.0, 1.5), (1.0, -2.0), (2.0, 0.5)] {
-            r.push(k, Vector3::new(40.0 + k + noise, -3.0, 0.0), 2.0, 100.0);
+            r.push(rejected(k, 40.0 + k + noise, 3.0), 100.0);
         }
         assert!(r.consistent(3, gate));
+        assert!(r.consistent(2, gate));
+        // Drifting 25 m/s (a velocity far wrong after an outage) while claiming 1 m/s: the
+        // pair does not agree by the filter's claim, the line of three does.
+        let mut fast = Rejections::default();
+        for k in 0..3 {
+            let t = f64::from(k);
+            fast.push(rejected(t, 60.0 + 25.0 * t, 3.0 + 3.0), 1000.0);
+            if k == 1 {
+                assert!(!fast.consistent(2, gate));
+            }
+        }
+        assert!(fast.consistent(3, gate));
         // A receiver jumping by 50 m and back (multipath) does not.
         let mut jumps = Rejections::default();
         for (k, north) in [(0.0, 50.0), (1.0, 0.0), (2.0, 50.0)] {
-            jumps.push(k, Vector3::new(north, 0.0, 0.0), 2.0, 100.0);
+            jumps.push(rejected(k, north, 3.0), 100.0);
         }
         assert!(!jumps.consistent(3, gate));
         assert!(!jumps.consistent(2, gate));
@@ -437,7 +584,7 @@ mod tests {
         // cannot have drifted 50 m in a second; the receiver jumped.
         let mut stays = Rejections::default();
         for k in 0..3 {
-            stays.push(f64::from(k), Vector3::new(50.0, 0.0, 0.0), 2.0, 10.0);
+            stays.push(rejected(f64::from(k), 50.0, 3.0), 10.0);
         }
         assert!(!stays.consistent(3, gate));
     }

@@ -132,8 +132,9 @@ pub struct Summary {
     pub outage_end_m: Vec<f64>,
     /// Horizontal sigma claimed at the end of each outage, m.
     pub outage_end_claimed_m: Vec<f64>,
-    /// Per outage, from its end to the time of validity of the first fix fused after it, s
-    /// (infinite: none was): at 1 Hz, 2 s means the third fix after the outage was taken.
+    /// Per outage that began while navigating and ended at least [`RECOVERY_SEEN_S`] before
+    /// the drive, from its end to the time of validity of the first fix used after it (fused,
+    /// or reset to), s (infinite: none was): at 1 Hz, 2 s means the third fix was taken.
     pub outage_recovery_s: Vec<f64>,
     /// RMS velocity error (3-D), m/s.
     pub velocity_rms_mps: f64,
@@ -152,6 +153,9 @@ pub struct Summary {
     /// Fraction of epochs whose NEES lies within [`NEES3_BOUNDS`] (0.95 is consistent).
     pub nees_within_95: [f64; 3],
 }
+
+/// An outage's recovery is measured when the drive goes on this long after it, s.
+pub const RECOVERY_SEEN_S: f64 = 10.0;
 
 /// A solution counts as GNSS-aided when a fix was fused within this, s: a fix that arrived
 /// and was rejected does not make it aided.
@@ -220,7 +224,12 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
             .filter(|e| e.time_s >= b && is_aided(e))
             .map(|e| e.time_s - e.dead_reckoning_s)
             .find(|&fused_s| fused_s >= b - 1e-6);
-        if errors.last().is_some_and(|e| e.time_s > b) {
+        // Outages of a navigating solution that the drive outlasts long enough to tell.
+        let navigating_before = aligned.first().is_some_and(|e| e.time_s <= a);
+        let seen_after = errors
+            .last()
+            .is_some_and(|e| e.time_s >= b + RECOVERY_SEEN_S);
+        if navigating_before && seen_after {
             outage_recovery_s.push(fused_after.map_or(f64::INFINITY, |t| t - b));
         }
         let within: Vec<&&EpochError> = aligned
@@ -452,18 +461,21 @@ mod tests {
         let mut errors: Vec<EpochError> =
             (0..10).map(|t| epoch(t as f64, Some(t as f64))).collect();
         errors.extend((10..22).map(|t| epoch(t as f64, None)));
-        errors.extend((22..30).map(|t| epoch(t as f64, Some(22.0))));
+        errors.extend((22..35).map(|t| epoch(t as f64, Some(22.0))));
         let s = summarise(&errors, &[(10.0, 20.0)]);
         assert_eq!(s.outage_recovery_s, vec![2.0]);
         // Still aided at the outage's end from a fix before it: that is no recovery.
         let mut stale: Vec<EpochError> = (0..21).map(|t| epoch(t as f64, Some(9.5))).collect();
-        stale.push(epoch(21.0, Some(21.0)));
+        stale.extend((21..35).map(|t| epoch(t as f64, Some(21.0))));
         let s = summarise(&stale, &[(10.0, 20.0)]);
         assert_eq!(s.outage_recovery_s, vec![1.0]);
         // Never recovered.
-        let never: Vec<EpochError> = (0..30).map(|t| epoch(t as f64, None)).collect();
+        let never: Vec<EpochError> = (0..35).map(|t| epoch(t as f64, None)).collect();
         let s = summarise(&never, &[(10.0, 20.0)]);
         assert_eq!(s.outage_recovery_s, vec![f64::INFINITY]);
         assert!((s.outage_max_m[0] - 5.0).abs() < 1e-12);
+        // Not measured: before alignment (the receiver's first fix), and at the drive's end.
+        let s = summarise(&never[5..], &[(0.0, 4.0), (27.0, 30.0)]);
+        assert!(s.outage_recovery_s.is_empty());
     }
 }

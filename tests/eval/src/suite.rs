@@ -205,10 +205,12 @@ pub fn default_grid() -> Vec<Profile> {
 pub struct Outcome {
     /// RMS horizontal error while GNSS-aided (a fix fused within 2 s), m.
     pub aided_rms_m: f64,
-    /// Largest horizontal error within any outage, m.
+    /// Outages of the drive (GNSS gaps, `Drive::outages`).
+    pub outages: usize,
+    /// Largest horizontal error within any outage, m (NaN: none).
     pub outage_max_m: f64,
-    /// Longest time from an outage's end to the first fix fused after it, s
-    /// ([`metrics::Summary::outage_recovery_s`]).
+    /// Longest time from an outage's end to the first fix used (fused, or reset to) after it, s
+    /// ([`metrics::Summary::outage_recovery_s`]; 0 without outages).
     pub recovery_s: f64,
     /// RMS heading error, degrees.
     pub heading_rms_deg: f64,
@@ -242,6 +244,7 @@ pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow:
     };
     let summary = metrics::summarise(&errors, &drive.outages);
     Ok(Outcome {
+        outages: drive.outages.len(),
         aided_rms_m: summary.horizontal_rms_aided_m,
         outage_max_m: summary
             .outage_max_m
@@ -252,7 +255,7 @@ pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow:
             .outage_recovery_s
             .iter()
             .copied()
-            .fold(f64::NAN, f64::max),
+            .fold(0.0, f64::max),
         heading_rms_deg: summary.heading_rms_rad.to_degrees(),
         nees_position: summary.nees_mean[0],
         align_s: summary.aligned_at_s.unwrap_or(f64::INFINITY),
@@ -377,6 +380,21 @@ pub fn median_and_worst(values: impl IntoIterator<Item = f64>) -> (f64, f64) {
     (median, v[n - 1])
 }
 
+/// `median / worst` of a figure over `runs` (∞: a drive never aligned or diverged).
+fn cell_of(runs: &[Outcome], f: &dyn Fn(&Outcome) -> f64, digits: usize) -> String {
+    let (median, worst) = median_and_worst(runs.iter().map(f));
+    let show = |x: f64| {
+        if x.is_finite() {
+            format!("{x:.digits$}")
+        } else if x.is_nan() {
+            "–".to_owned()
+        } else {
+            "∞".to_owned()
+        }
+    };
+    format!("{} / {}", show(median), show(worst))
+}
+
 /// The suite's table in markdown: one row per profile, each figure as `median / worst`.
 pub fn table(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> String {
     let mut out = String::from(
@@ -385,26 +403,22 @@ pub fn table(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> String {
          | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n",
     );
     for (profile, runs) in profiles.iter().zip(outcomes) {
-        let cell = |f: &dyn Fn(&Outcome) -> f64, digits: usize| {
-            let (median, worst) = median_and_worst(runs.iter().map(f));
-            let show = |x: f64| {
-                if x.is_finite() {
-                    format!("{x:.digits$}")
-                } else if x.is_nan() {
-                    "–".to_owned()
-                } else {
-                    "∞".to_owned()
-                }
-            };
-            format!("{} / {}", show(median), show(worst))
+        let with_outages: Vec<Outcome> = runs.iter().filter(|o| o.outages > 0).copied().collect();
+        let outage_cell = |f: &dyn Fn(&Outcome) -> f64, digits: usize| {
+            if with_outages.is_empty() {
+                "no outage".to_owned()
+            } else {
+                cell_of(&with_outages, f, digits)
+            }
         };
+        let cell = |f: &dyn Fn(&Outcome) -> f64, digits: usize| cell_of(runs, f, digits);
         out.push_str(&format!(
             "| {} | {} | {} | {} | {} | {} | {} | {} | {} | {} |\n",
             profile.name(),
             runs.len(),
             cell(&|o| o.aided_rms_m, 2),
-            cell(&|o| o.outage_max_m, 1),
-            cell(&|o| o.recovery_s, 1),
+            outage_cell(&|o| o.outage_max_m, 1),
+            outage_cell(&|o| o.recovery_s, 1),
             cell(&|o| o.heading_rms_deg, 2),
             cell(&|o| o.nees_position, 1),
             cell(&|o| o.align_s, 1),
@@ -415,9 +429,9 @@ pub fn table(profiles: &[Profile], outcomes: &[Vec<Outcome>]) -> String {
     out
 }
 
-/// Longest time from an outage's end to the first fix fused after it that issue 12 allows:
-/// three fixes at 1 Hz, s.
-pub const RECOVERY_LIMIT_S: f64 = 3.0;
+/// Longest time from an outage's end to the first fix used after it that issue 12 allows: the
+/// third fix at 1 Hz (the first comes at the outage's end), s.
+pub const RECOVERY_LIMIT_S: f64 = 2.5;
 
 /// How much worse the aided RMS may be without a configuration than with it (per seed).
 pub const DEFAULTS_RATIO_LIMIT: f64 = 1.5;
@@ -485,6 +499,7 @@ mod tests {
     fn outcome(aided_rms_m: f64) -> Outcome {
         Outcome {
             aided_rms_m,
+            outages: 2,
             outage_max_m: 20.0,
             recovery_s: 1.0,
             heading_rms_deg: 1.0,

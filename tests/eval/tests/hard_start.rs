@@ -11,7 +11,7 @@
 use std::fmt::Write as _;
 
 use ins_config::{Config, FilterMode};
-use ins_estimator::navigator::{ImuData, status};
+use ins_estimator::navigator::status;
 use ins_eval::drive::{Drive, DriveSpec, simulate};
 use ins_eval::kfgins::{self, KfginsConfig};
 use ins_eval::metrics::{position_difference_ned_m, truth_nav};
@@ -88,32 +88,6 @@ impl Noise {
     }
 }
 
-fn imu_text(drive: &Drive) -> String {
-    let mut text = String::new();
-    let mut previous: Option<(f64, [f64; 6])> = None;
-    for sample in &drive.imu {
-        let ImuData::Rates {
-            rate_body_radps: w,
-            specific_force_body_mps2: f,
-        } = sample.data
-        else {
-            panic!("the simulator gives rates");
-        };
-        let now = [w.x, w.y, w.z, f.x, f.y, f.z];
-        let inc = previous.map_or([0.0; 6], |(t, before)| {
-            let dt = sample.time_s - t;
-            std::array::from_fn(|i| 0.5 * (before[i] + now[i]) * dt)
-        });
-        write!(text, "{:.3}", T0_S + sample.time_s).unwrap();
-        for x in inc {
-            write!(text, " {x:.12e}").unwrap();
-        }
-        text.push('\n');
-        previous = Some((sample.time_s, now));
-    }
-    text
-}
-
 /// Position-only fixes at 1 Hz from the truth, white errors 2 m N/E, 4 m D, none in outages.
 fn gnss_text(drive: &Drive, seed: u64) -> String {
     let mut noise = Noise(seed ^ 0x474E_5353);
@@ -188,7 +162,7 @@ fn run(seed: u64, mode: FilterMode) -> Figures {
 
 fn run_with(seed: u64, mode: FilterMode, config: &KfginsConfig) -> Figures {
     let drive = drive(seed);
-    let imu = imu_text(&drive);
+    let imu = kfgins::export::imu_text(&drive, T0_S);
     let gnss = gnss_text(&drive, seed);
     let mut nav = Vec::new();
     let mut csv = Vec::new();
