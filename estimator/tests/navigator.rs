@@ -137,8 +137,14 @@ fn a_multipath_jump_is_rejected_and_a_receiver_that_keeps_disagreeing_wins() {
     assert!(north.abs() < 1.0, "moved {north} m");
     assert!(solution.status & status::DEGRADED != 0);
     assert_eq!(after.filter_resets, 0);
-    // The jump stays: after the timeout the filter takes the receiver's word.
+    // The jump stays for 15 s: still the receiver's multipath (a streak that began with a
+    // jump resets only after four times the 5 s timeout).
     let solution = run_rest(&mut navigator, &attitude, 33.0, 12.0, |_| Some(50.0)).unwrap();
+    let north = (solution.nav.lat_rad - LAT) * earth::meridian_radius_m(LAT);
+    assert_eq!(navigator.counters().filter_resets, 0);
+    assert!(north.abs() < 1.0, "moved {north} m");
+    // It stays longer: the filter takes the receiver's word.
+    let solution = run_rest(&mut navigator, &attitude, 45.0, 8.0, |_| Some(50.0)).unwrap();
     let north = (solution.nav.lat_rad - LAT) * earth::meridian_radius_m(LAT);
     assert_eq!(navigator.counters().filter_resets, 1);
     assert!((north - 50.0).abs() < 2.0, "at {north} m");

@@ -5,7 +5,8 @@
 use nalgebra::{Matrix3, SMatrix, SVector, Vector2, Vector3};
 
 use super::{
-    GnssPosition, GnssSample, GnssVelocity, MIN_VELOCITY_SIGMA_MPS, Navigator, Phase, wrap_pi,
+    GnssPosition, GnssSample, GnssVelocity, MIN_VELOCITY_SIGMA_MPS, Navigator, Phase, recovery,
+    wrap_pi,
 };
 use crate::earth;
 use crate::eskf::{self, ATT, GYRO_BIAS, N, POS, UpdateOutcome, VEL};
@@ -75,16 +76,11 @@ impl Navigator {
         }
         self.filter.flush();
         let lead_s = time_s - fix.time_s;
-        let mut fused = false;
         if let Some(position) = fix.position {
-            fused |=
-                self.gnss_position_update(&position, fix.velocity.as_ref(), lead_s, fix.time_s);
+            self.gnss_position_update(&position, fix.velocity.as_ref(), lead_s, fix.time_s);
         }
         if let Some(velocity) = fix.velocity {
-            fused |= self.gnss_velocity_update(&velocity);
-        }
-        if fused {
-            self.last_gnss_fused_s = Some(fix.time_s);
+            self.gnss_velocity_update(&velocity);
         }
     }
 
@@ -148,7 +144,12 @@ impl Navigator {
             UpdateOutcome::Rejected { test_ratio } => {
                 self.last_test_ratios.0 = test_ratio;
                 self.counters.gnss_position_rejected += 1;
-                self.gnss_rejected_since_s.get_or_insert(fix_time_s);
+                // A streak of rejections ends with an outage: the next begins afresh.
+                if since >= recovery::OUTAGE_S {
+                    self.gnss_rejected_since_s = Some(fix_time_s);
+                } else {
+                    self.gnss_rejected_since_s.get_or_insert(fix_time_s);
+                }
                 self.watch_position_innovation(
                     test_ratio * self.gate_3,
                     false,

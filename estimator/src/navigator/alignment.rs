@@ -262,7 +262,6 @@ impl Navigator {
             set_uncorrelated(&mut p, i, keep);
         }
         self.filter.set_covariance(p);
-        self.last_gnss_fused_s = Some(fix.time_s);
         self.last_position_fused_s = Some(fix.time_s);
     }
 }

@@ -33,7 +33,8 @@ pub struct NavigatorConfig {
     /// How long the filter runs behind the newest sample, s.
     pub fixed_delay_horizon_s: f64,
     /// GNSS fixes rejected for longer than this while they keep coming reset the position
-    /// and velocity to GNSS, s.
+    /// and velocity to GNSS, s (four times as long when the rejections began with a jump of
+    /// the receiver's, docs/estimator.md "Health, recovery and resets").
     pub gnss_reject_reset_s: f64,
     /// Without a fused fix for this long, the solution is dead reckoning, s.
     pub gnss_timeout_s: f64,

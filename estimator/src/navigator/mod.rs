@@ -247,7 +247,8 @@ pub struct Solution {
     pub rate_body_radps: Vector3<f64>,
     /// Corrected specific force f^b, FRD, m/s².
     pub specific_force_body_mps2: Vector3<f64>,
-    /// Time since the last fused GNSS fix (since the start when none was), s.
+    /// Time since the last GNSS position fused or reset to (since the start when none was), s: a
+    /// velocity fused while the positions are rejected does not count.
     pub dead_reckoning_s: f64,
     /// [`status`] bits.
     pub status: u32,
@@ -337,7 +338,6 @@ pub struct Navigator {
     next_constraint_s: f64,
     next_roll_level_s: f64,
     next_zero_rate_s: f64,
-    last_gnss_fused_s: Option<f64>,
     /// Time of the last position fix fused (or reset to), s: a velocity fused meanwhile does
     /// not end an outage of position.
     last_position_fused_s: Option<f64>,
@@ -422,7 +422,6 @@ impl Navigator {
             next_constraint_s: f64::NEG_INFINITY,
             next_roll_level_s: f64::NEG_INFINITY,
             next_zero_rate_s: f64::NEG_INFINITY,
-            last_gnss_fused_s: None,
             last_position_fused_s: None,
             last_position_fix_s: None,
             gnss_rejected_since_s: None,

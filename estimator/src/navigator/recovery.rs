@@ -37,8 +37,12 @@ use crate::strapdown::Strapdown;
 const REJECTIONS: usize = 3;
 /// The filter's own drift between two fixes allowed for in their agreement, m/s.
 const DRIFT_ALLOWANCE_MPS: f64 = 3.0;
+/// Rejections that began with a receiver's jump reset the filter only after this many times
+/// `gnss_reject_reset_s` (multipath lasts seconds; a filter truly wrong for that long has
+/// drifted into plausibility by then).
+const JUMP_PERSIST_FACTOR: f64 = 4.0;
 /// After this long without a fused fix, the first two consistent fixes suffice, s.
-const OUTAGE_S: f64 = 5.0;
+pub(super) const OUTAGE_S: f64 = 5.0;
 /// Recoveries within [`RECOVERY_WINDOW_S`] after which the filter re-aligns.
 const RECOVERIES_TO_REALIGN: u32 = 3;
 /// See [`RECOVERIES_TO_REALIGN`], s.
@@ -126,6 +130,11 @@ impl Rejections {
     }
 
     fn push(&mut self, item: Rejected, drift_allowance_m: f64) {
+        // Rejections on both sides of an outage are two streaks: whether the new one began
+        // with a jump is judged afresh.
+        if self.len > 0 && item.time_s - self.items[self.len - 1].time_s >= OUTAGE_S {
+            self.clear();
+        }
         if self.len == 0 {
             self.onset_plausible = item.z.xy().norm() <= 4.0 * item.sigma_m + drift_allowance_m;
         }
@@ -247,8 +256,15 @@ impl Navigator {
             .map_or(f64::INFINITY, |t| time_s - t);
         let p = self.filter.covariance();
         let velocity_sigma = (p[(VEL, VEL)] + p[(VEL + 1, VEL + 1)]).max(0.0).sqrt();
-        let drift_m = (DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma) * since_fused_s
-            + 3.0 * (p[(POS, POS)] + p[(POS + 1, POS + 1)]).max(0.0).sqrt();
+        // How far the filter may have drifted since its last fix; after an outage any
+        // distance (a filter that claimed too small a drift is exactly the one to recover).
+        let after_outage = since_fused_s >= OUTAGE_S;
+        let drift_m = if after_outage {
+            f64::INFINITY
+        } else {
+            (DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma) * since_fused_s
+                + 3.0 * (p[(POS, POS)] + p[(POS + 1, POS + 1)]).max(0.0).sqrt()
+        };
         let rejected = Rejected {
             time_s,
             z,
@@ -265,12 +281,19 @@ impl Navigator {
         self.rejections.push(rejected, drift_m);
         // After an outage the first two that agree suffice, or three on a line; otherwise
         // three on a line.
-        let after_outage = since_fused_s >= OUTAGE_S;
         let agree = (after_outage && self.rejections.consistent(2, self.gate_2))
             || self.rejections.consistent(REJECTIONS, self.gate_2);
+        // Rejections that persist reset too, but a streak that began with a jump (the filter
+        // fused a fix just before and cannot have drifted that far) is the receiver's
+        // multipath: it resets only if it lasts JUMP_PERSIST_FACTOR times as long.
+        let reset_after_s = if self.rejections.onset_plausible {
+            self.config.gnss_reject_reset_s
+        } else {
+            JUMP_PERSIST_FACTOR * self.config.gnss_reject_reset_s
+        };
         let persisting = self
             .gnss_rejected_since_s
-            .is_some_and(|since| time_s - since >= self.config.gnss_reject_reset_s);
+            .is_some_and(|since| time_s - since >= reset_after_s);
         if !(agree || persisting) {
             return false;
         }
@@ -399,7 +422,6 @@ impl Navigator {
         self.rejections.clear();
         self.position_confirmed = true;
         // The solution now stands on this fix: it is GNSS-aided from here (with RESET set).
-        self.last_gnss_fused_s = Some(time_s);
         self.last_position_fused_s = Some(time_s);
         self.counters.filter_resets += 1;
         self.counters.gnss_recoveries += 1;
@@ -423,7 +445,6 @@ impl Navigator {
         self.course_streak.0 = 0;
         self.rejections.clear();
         self.gnss_rejected_since_s = None;
-        self.last_gnss_fused_s = None;
         self.last_position_fused_s = None;
         self.track.clear();
         self.detector.restart();
@@ -475,7 +496,6 @@ impl Navigator {
         self.filter_time_s = Some(time_s);
         // The restored state is the last good one's, not this instant's.
         self.position_confirmed = false;
-        self.last_gnss_fused_s = None;
         self.last_position_fused_s = None;
         self.rejections.clear();
         self.reset_until_s = time_s + DEGRADED_HOLD_S;

@@ -29,9 +29,11 @@ impl Navigator {
         if self.config.reduced_set {
             status |= status::ROLL_UNLEVELLED;
         }
+        // Aided means a position fix: a velocity fused while the positions are rejected keeps
+        // the position dead-reckoned.
         let fused_recently = position_valid
             && self
-                .last_gnss_fused_s
+                .last_position_fused_s
                 .is_some_and(|t| time_s - t <= self.config.gnss_timeout_s);
         status |= if fused_recently {
             status::GNSS_AIDED
@@ -50,7 +52,10 @@ impl Navigator {
         if time_s < self.saturated_until_s {
             status |= status::SATURATED | status::DEGRADED;
         }
-        let since = self.last_gnss_fused_s.or(self.start_s).unwrap_or(time_s);
+        let since = self
+            .last_position_fused_s
+            .or(self.start_s)
+            .unwrap_or(time_s);
         Some(Solution {
             time_s,
             nav,
