@@ -19,10 +19,17 @@ if [ "$(id -u)" -ne 0 ]; then
     exit 1
 fi
 
-# 1. The programs, built by the invoking user if cargo is on their PATH.
+# 1. The programs, built by the invoking user: the three processes, ins-tap, and the launcher
+#    without the demonstration (which would carry the simulator and the evaluation tools).
 release=$repo/target/release
-if [ ! -x "$release/ins-acquisition" ]; then
-    echo "install.sh: build first: cargo build --release --locked (in $repo)" >&2
+build="cargo build --release --locked -p ins-acquisition -p ins-estimator -p ins-publisher \
+&& cargo build --release --locked -p ins-deploy --no-default-features"
+if [ ! -x "$release/ins-acquisition" ] || [ ! -x "$release/ins" ]; then
+    echo "install.sh: build first (in $repo): $build" >&2
+    exit 1
+fi
+if ! "$release/ins" --help | grep -q "not in this build"; then
+    echo "install.sh: $release/ins carries the demonstration; build the vehicle's launcher: $build" >&2
     exit 1
 fi
 for p in ins ins-acquisition ins-estimator ins-publisher ins-tap; do

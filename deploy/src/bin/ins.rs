@@ -9,9 +9,12 @@ use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Duration;
 
 use clap::{Parser, Subcommand};
-use ins_config::{Config, FilterMode};
+use ins_config::Config;
+#[cfg(feature = "demo")]
+use ins_config::FilterMode;
 use ins_deploy::binaries::{self, ACQUISITION, ESTIMATOR, PUBLISHER};
 use ins_deploy::child::Program;
+#[cfg(feature = "demo")]
 use ins_deploy::demo::{self, DemoOptions, ViewMode};
 use ins_deploy::{check, supervisor};
 use ins_ipc::cli::InstallationArgs;
@@ -31,6 +34,7 @@ struct Args {
 
 #[derive(Debug, Subcommand)]
 enum Command {
+    #[cfg(feature = "demo")]
     /// Runs a simulated drive through the whole daemon and shows what a consumer receives.
     ///
     /// Starts ins-sim on a pseudo-terminal pair (the DSP board and the GNSS receiver), then
@@ -80,6 +84,15 @@ enum Command {
         #[arg(long)]
         keep: bool,
     },
+    /// The demonstration: not in this build (the vehicle's `ins` is built without it, with
+    /// `--no-default-features`); run it from the repository: `cargo run --release -p
+    /// ins-deploy --bin ins -- demo`.
+    #[cfg(not(feature = "demo"))]
+    Demo {
+        /// Whatever was given.
+        #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
+        args: Vec<String>,
+    },
     /// Runs the three processes on the installation's ports and keeps them running.
     ///
     /// Each process that ends is started again after 100 ms, doubling at each failure in a row
@@ -117,6 +130,7 @@ enum Command {
 }
 
 /// A `[filter] mode` as the configuration writes it.
+#[cfg(feature = "demo")]
 fn parse_mode(text: &str) -> Result<FilterMode, String> {
     FilterMode::from_name(text).ok_or_else(|| {
         let names: Vec<&str> = FilterMode::ALL.iter().map(|m| m.name()).collect();
@@ -141,6 +155,7 @@ fn main() -> ExitCode {
             print!("{report}");
             code
         }
+        #[cfg(feature = "demo")]
         Command::Demo {
             scenario,
             duration,
@@ -179,6 +194,15 @@ fn main() -> ExitCode {
                     1
                 }
             }
+        }
+        #[cfg(not(feature = "demo"))]
+        Command::Demo { .. } => {
+            eprintln!(
+                "ins demo: this ins was built without the demonstration (the vehicle's \
+                 launcher); run it from the repository: cargo run --release -p ins-deploy \
+                 --bin ins -- demo"
+            );
+            2
         }
         Command::Run {
             installation,
