@@ -3,7 +3,7 @@
 //!
 //! - the IMU reader alone, from the file and from memory (rows per second of text parsed);
 //! - the in-memory replay, the baseline: the same rows, parsed beforehand, through the same
-//!   run (`kfgins::run_rows`, `offset+sensitivity`, the `.nav` rows formatted into a sink);
+//!   run (`kfgins::run_rows` in the default mode, the `.nav` rows formatted into a sink);
 //! - the whole `kfgins` run from the files, as `ins-eval kfgins` runs it;
 //! - the file's numbers alone through `str::parse` (the baseline) and `fast_float2`.
 //!
@@ -26,7 +26,8 @@ const MEMS: &str = include_str!("../../../deploy/config/mems-imu6-200hz.toml");
 
 const CONFIG: &str = export::SIMULATED_MEMS_CONFIG;
 
-const MODE: FilterMode = FilterMode::OffsetAndSensitivity;
+/// As `ins-eval kfgins` runs without `--mode`.
+const MODE: FilterMode = kfgins::DEFAULT_MODE;
 
 fn open(path: &Path) -> BufReader<File> {
     BufReader::with_capacity(1 << 16, File::open(path).unwrap())
