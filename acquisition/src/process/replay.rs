@@ -1,0 +1,107 @@
+//! A recording played into the pipeline at a pace (`--replay`).
+
+use std::fs::File;
+use std::io::BufReader;
+use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::time::Duration;
+
+use anyhow::{Context, Result};
+use ins_config::Config;
+use ins_ipc::monotonic_now_ns;
+use ins_messages::{ACQ_STATUS_REPLAY, PORT_STATE_CLOSED, PortHealth};
+use ins_wire::recording::{RecordingReader, Stream};
+
+use crate::gpsd::GpsdReader;
+use crate::pipeline::Pipeline;
+
+use super::live::feed_gpsd;
+use super::{GPSD_STREAM, HEALTH_PERIOD_NS, Outputs, Speed, Summary, TICK_NS, log_notices};
+
+/// Plays a recording into the pipeline: the recorded receive times are the pipeline's
+/// times (so the messages equal the live run's), paced against the host clock at `speed`.
+pub(super) fn replay(
+    path: &PathBuf,
+    speed: Speed,
+    config: &Config,
+    pipeline: &mut Pipeline,
+    outputs: &mut Outputs,
+    stop: &AtomicBool,
+) -> Result<()> {
+    let file = File::open(path)
+        .with_context(|| format!("cannot open the recording {}", path.display()))?;
+    let mut reader = RecordingReader::new(BufReader::with_capacity(1 << 16, file))
+        .with_context(|| format!("{} is not a readable recording", path.display()))?;
+    tracing::info!(
+        "replaying {} ({:?}) at {speed:?}",
+        path.display(),
+        reader.header().metadata
+    );
+    let latency_ns = (config.gnss().latency_s.max(0.0) * 1e9) as u64;
+    let mut gpsd = GpsdReader::new(latency_ns);
+    let mut summary = Summary::default();
+    let wall_start = monotonic_now_ns();
+    let mut first_ns: Option<u64> = None;
+    let mut last_ns = 0_u64;
+    let mut next_health = wall_start;
+    let mut chunks = 0_u64;
+    let health = |pipeline: &Pipeline, outputs: &mut Outputs, at: u64| {
+        let mut h = pipeline.health(at);
+        h.header.status = ACQ_STATUS_REPLAY;
+        h.imu_port = PortHealth {
+            state: PORT_STATE_CLOSED,
+            ..PortHealth::default()
+        };
+        h.gnss_port = h.imu_port;
+        h.imu_port.bytes_received = pipeline.dsp_counters().bytes;
+        outputs.health(h);
+    };
+    let outcome = loop {
+        if stop.load(Ordering::Relaxed) {
+            break Ok(());
+        }
+        let chunk = match reader.next_chunk() {
+            Ok(Some(chunk)) => chunk,
+            Ok(None) => break Ok(()),
+            Err(e) => break Err(e),
+        };
+        let t = chunk.host_time_ns;
+        let first = *first_ns.get_or_insert(t);
+        if let Speed::Factor(factor) = speed {
+            let offset_ns = (t.saturating_sub(first) as f64 / factor) as u64;
+            let due = wall_start.saturating_add(offset_ns);
+            loop {
+                let now = monotonic_now_ns();
+                if now >= due || stop.load(Ordering::Relaxed) {
+                    break;
+                }
+                std::thread::sleep(Duration::from_nanos((due - now).min(TICK_NS)));
+            }
+        }
+        match chunk.stream {
+            Stream::Dsp => pipeline.dsp(chunk.bytes, t, outputs),
+            Stream::Gnss => pipeline.gnss(chunk.bytes, t, outputs),
+            s if s == GPSD_STREAM => feed_gpsd(&mut gpsd, chunk.bytes, t, pipeline, outputs),
+            Stream::Other(_) => {}
+        }
+        chunks += 1;
+        last_ns = last_ns.max(t);
+        log_notices(pipeline);
+        let now = monotonic_now_ns();
+        if now >= next_health {
+            next_health = now.saturating_add(HEALTH_PERIOD_NS);
+            health(pipeline, outputs, last_ns);
+            summary.log(pipeline, None);
+        }
+    };
+    pipeline.finish(last_ns, outputs);
+    log_notices(pipeline);
+    health(pipeline, outputs, last_ns);
+    let c = pipeline.counters();
+    tracing::info!(
+        "replay done: {chunks} chunks, {} samples, {} fixes published",
+        c.samples,
+        c.fixes
+    );
+    outcome.with_context(|| format!("the recording {} is damaged", path.display()))
+}
