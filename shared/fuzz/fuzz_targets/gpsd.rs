@@ -4,7 +4,7 @@
 #![no_main]
 
 use ins_acquisition::gpsd::GpsdReader;
-use ins_messages::{GnssFix, Message};
+use ins_messages::GnssFix;
 use libfuzzer_sys::fuzz_target;
 
 fn read(parts: &[&[u8]]) -> (Vec<GnssFix>, u64) {
