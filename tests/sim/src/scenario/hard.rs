@@ -5,8 +5,9 @@ use std::f64::consts::FRAC_PI_2;
 
 use ins_config::MountingConfig;
 
+use super::route::Route;
 use super::{
-    Motion, MultipathEvent, Platform, Route, Scenario, StartPoint, TemperatureProfile, TimeWindow,
+    Motion, MultipathEvent, Platform, Scenario, StartPoint, TemperatureProfile, TimeWindow,
 };
 use crate::realism::{
     DEFAULT_ROAD_BAND_HZ, GnssProfile, ImuEffects, Realism, VehicleEffects, Vibration,
@@ -61,7 +62,7 @@ pub fn hard_mounting() -> MountingConfig {
 
 /// `urban` with every effect of [`hard_realism`] and [`hard_mounting`].
 pub(super) fn urban_hard() -> Scenario {
-    let urban = super::urban_scenario();
+    let urban = super::builtin::urban_scenario();
     Scenario {
         name: "urban-hard".to_owned(),
         description: format!(
