@@ -458,19 +458,20 @@ mod tests {
     #[test]
     fn recovery_is_the_first_fix_fused_after_the_outage() {
         // Outage 10..20 s; fixes at 20 and 21 rejected, the one at 22 fused.
-        let mut errors: Vec<EpochError> =
-            (0..10).map(|t| epoch(t as f64, Some(t as f64))).collect();
-        errors.extend((10..22).map(|t| epoch(t as f64, None)));
-        errors.extend((22..35).map(|t| epoch(t as f64, Some(22.0))));
+        let mut errors: Vec<EpochError> = (0..10)
+            .map(|t| epoch(f64::from(t), Some(f64::from(t))))
+            .collect();
+        errors.extend((10..22).map(|t| epoch(f64::from(t), None)));
+        errors.extend((22..35).map(|t| epoch(f64::from(t), Some(22.0))));
         let s = summarise(&errors, &[(10.0, 20.0)]);
         assert_eq!(s.outage_recovery_s, vec![2.0]);
         // Still aided at the outage's end from a fix before it: that is no recovery.
-        let mut stale: Vec<EpochError> = (0..21).map(|t| epoch(t as f64, Some(9.5))).collect();
-        stale.extend((21..35).map(|t| epoch(t as f64, Some(21.0))));
+        let mut stale: Vec<EpochError> = (0..21).map(|t| epoch(f64::from(t), Some(9.5))).collect();
+        stale.extend((21..35).map(|t| epoch(f64::from(t), Some(21.0))));
         let s = summarise(&stale, &[(10.0, 20.0)]);
         assert_eq!(s.outage_recovery_s, vec![1.0]);
         // Never recovered.
-        let never: Vec<EpochError> = (0..35).map(|t| epoch(t as f64, None)).collect();
+        let never: Vec<EpochError> = (0..35).map(|t| epoch(f64::from(t), None)).collect();
         let s = summarise(&never, &[(10.0, 20.0)]);
         assert_eq!(s.outage_recovery_s, vec![f64::INFINITY]);
         assert!((s.outage_max_m[0] - 5.0).abs() < 1e-12);
