@@ -55,7 +55,8 @@ pub mod status {
     pub const HEADING_VALID: u32 = 1 << 1;
     /// A position is known.
     pub const POSITION_VALID: u32 = 1 << 2;
-    /// A GNSS update was fused within the last [`super::NavigatorConfig::gnss_timeout_s`].
+    /// A GNSS position was fused (or reset to) within the last
+    /// [`super::NavigatorConfig::gnss_timeout_s`]; a fused velocity alone does not count.
     pub const GNSS_AIDED: u32 = 1 << 3;
     /// Navigating without GNSS (outage): see [`super::Solution::dead_reckoning_s`].
     pub const DEAD_RECKONING: u32 = 1 << 4;

@@ -161,7 +161,7 @@ typedef struct ins_gnss_fix {
 #define INS_NAV_STATUS_ALIGNED 0x00000001u        // roll and pitch aligned
 #define INS_NAV_STATUS_HEADING_VALID 0x00000002u  // yaw initialised
 #define INS_NAV_STATUS_POSITION_VALID 0x00000004u // position and NED origin valid
-#define INS_NAV_STATUS_GNSS_AIDED 0x00000008u     // GNSS fused within the aiding timeout
+#define INS_NAV_STATUS_GNSS_AIDED 0x00000008u     // a GNSS position fused (or reset to) within the aiding timeout
 #define INS_NAV_STATUS_DEAD_RECKONING 0x00000010u // GNSS outage, inertial + constraints
 #define INS_NAV_STATUS_DEGRADED 0x00000020u       // reduced quality, use with care
 #define INS_NAV_STATUS_STANDSTILL 0x00000040u     // vehicle at rest
@@ -201,7 +201,7 @@ typedef struct ins_nav_solution {
     double offset_sigma_v[INS_MAX_CHANNELS];              // std dev of b, V
     double sensitivity_drift_v_per_unit[INS_MAX_CHANNELS];       // dk, V per SI unit
     double sensitivity_drift_sigma_v_per_unit[INS_MAX_CHANNELS]; // std dev of dk
-    double dead_reckoning_s;                              // since last GNSS update, s
+    double dead_reckoning_s;                              // since last GNSS position used, s
     uint16_t offset_observable_mask;                      // bit i: b of channel i observable
     uint16_t sensitivity_observable_mask;                 // bit i: dk of channel i observable
     uint8_t channel_count;                                // 1..16

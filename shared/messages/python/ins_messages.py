@@ -84,7 +84,7 @@ FIX_QUALITY_SIMULATION = 8
 NAV_STATUS_ALIGNED = 1 << 0  # roll and pitch aligned
 NAV_STATUS_HEADING_VALID = 1 << 1  # yaw initialised
 NAV_STATUS_POSITION_VALID = 1 << 2  # position and NED origin valid
-NAV_STATUS_GNSS_AIDED = 1 << 3  # GNSS fused within the aiding timeout
+NAV_STATUS_GNSS_AIDED = 1 << 3  # a GNSS position fused (or reset to) within the aiding timeout
 NAV_STATUS_DEAD_RECKONING = 1 << 4  # GNSS outage, inertial + constraints
 NAV_STATUS_DEGRADED = 1 << 5  # reduced quality, use with care
 NAV_STATUS_STANDSTILL = 1 << 6  # vehicle at rest
@@ -226,7 +226,7 @@ class NavSolution(ctypes.Structure):
         ("offset_sigma_v", ctypes.c_double * MAX_CHANNELS),  # std dev of b, V
         ("sensitivity_drift_v_per_unit", ctypes.c_double * MAX_CHANNELS),  # dk
         ("sensitivity_drift_sigma_v_per_unit", ctypes.c_double * MAX_CHANNELS),
-        ("dead_reckoning_s", ctypes.c_double),  # since last GNSS update, s
+        ("dead_reckoning_s", ctypes.c_double),  # since last GNSS position used, s
         ("offset_observable_mask", ctypes.c_uint16),  # bit i: b observable
         ("sensitivity_observable_mask", ctypes.c_uint16),  # bit i: dk observable
         ("channel_count", ctypes.c_uint8),  # 1..16

@@ -21,7 +21,8 @@ shared_constants! {
     /// `header.status`: `lat_rad`/`lon_rad`/`height_m`, the NED origin and `pos_ned_m`
     /// hold a position (initialised from GNSS or configuration).
     NAV_STATUS_POSITION_VALID: u32 = 1 << 2;
-    /// `header.status`: a GNSS update was fused within the configured aiding timeout.
+    /// `header.status`: a GNSS position was fused (or the filter reset to one) within the
+    /// configured aiding timeout; a velocity fused while positions are rejected does not count.
     NAV_STATUS_GNSS_AIDED: u32 = 1 << 3;
     /// `header.status`: navigating on inertial sensors and vehicle constraints only
     /// (GNSS outage); see `dead_reckoning_s`.
@@ -120,7 +121,8 @@ message_struct! {
         pub sensitivity_drift_v_per_unit: [f64; MAX_CHANNELS],
         /// Per channel: standard deviation of `sensitivity_drift_v_per_unit`, same unit.
         pub sensitivity_drift_sigma_v_per_unit: [f64; MAX_CHANNELS],
-        /// Time since the last fused GNSS update (since start when there was none), s.
+        /// Time since the last GNSS position fused or reset to (since start when there was
+        /// none), s.
         pub dead_reckoning_s: f64,
         /// Bit i set: channel i's offset is observable yet (the filter has separated it).
         pub offset_observable_mask: u16,
