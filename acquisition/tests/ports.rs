@@ -64,8 +64,10 @@ fn a_missing_port_is_retried_and_a_vanished_one_reopened() {
     point(&link, &p1);
     ins_tests::pty::wait_until_open(acq.pid(), &p1);
     let (sent1, _) = feed(&run.chunks[..split], &mut m1, None, Some(20.0));
+    // Open, or stalled already: the health comes once a second, the stall after 0.5 s quiet.
     subscriber.health_where("the first part read", |h| {
-        h.imu_port.bytes_received == sent1 && h.imu_port.state == PORT_STATE_OPEN
+        h.imu_port.bytes_received == sent1
+            && matches!(h.imu_port.state, PORT_STATE_OPEN | PORT_STATE_STALLED)
     });
 
     // Unplugged: the name moves to a new device, the old one hangs up.
