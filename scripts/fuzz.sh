@@ -60,8 +60,9 @@ for t in "${targets[@]}"; do
     cargo +nightly fuzz run --fuzz-dir "$fuzz" "$t" "$fuzz/corpus/$t" -- \
         -max_total_time="$seconds" -print_final_stats=1 -artifact_prefix="$fuzz/artifacts/$t/" \
         > "$log" 2>&1 || true
-    inputs=$(awk -F': *' '/stat::number_of_executed_units/ {print $2}' "$log" | tail -1)
-    rate=$(awk -F': *' '/stat::average_exec_per_sec/ {print $2}' "$log" | tail -1)
+    # libFuzzer's final stats: "stat::number_of_executed_units: N" (the value is the last field).
+    inputs=$(awk '/stat::number_of_executed_units/ {print $NF}' "$log" | tail -1)
+    rate=$(awk '/stat::average_exec_per_sec/ {print $NF}' "$log" | tail -1)
     cov=$(grep -Eo 'cov: [0-9]+' "$log" | tail -1 | awk '{print $2}')
     corpus=$(find "$fuzz/corpus/$t" -type f | wc -l)
     crashes=$(find "$fuzz/artifacts/$t" -type f \( -name 'crash-*' -o -name 'oom-*' -o -name 'timeout-*' \) | wc -l)
