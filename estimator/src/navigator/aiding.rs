@@ -90,7 +90,7 @@ impl Navigator {
         velocity: Option<&GnssVelocity>,
         lead_s: f64,
         fix_time_s: f64,
-    ) -> bool {
+    ) {
         let nav = *self.strapdown.state();
         let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
         let lever_ned = c * self.config.lever_arm_body_m;
@@ -139,7 +139,6 @@ impl Navigator {
                     position,
                     velocity,
                 );
-                true
             }
             UpdateOutcome::Rejected { test_ratio } => {
                 self.last_test_ratios.0 = test_ratio;
@@ -156,16 +155,13 @@ impl Navigator {
                     innovation,
                     position,
                     velocity,
-                )
+                );
             }
-            UpdateOutcome::Singular => {
-                self.counters.singular_updates += 1;
-                false
-            }
+            UpdateOutcome::Singular => self.counters.singular_updates += 1,
         }
     }
 
-    pub(super) fn gnss_velocity_update(&mut self, velocity: &GnssVelocity) -> bool {
+    pub(super) fn gnss_velocity_update(&mut self, velocity: &GnssVelocity) {
         let nav = *self.strapdown.state();
         let c = nav.q_nav_from_body.to_rotation_matrix().into_inner();
         // Antenna velocity: v + C_b^n·(ω_ib^b × l) (the ω_in^n × C·l term is below mm/s).
@@ -199,17 +195,12 @@ impl Navigator {
                 self.last_test_ratios.1 = test_ratio;
                 self.counters.gnss_velocity_accepted += 1;
                 self.apply(nav_mut);
-                true
             }
             UpdateOutcome::Rejected { test_ratio } => {
                 self.last_test_ratios.1 = test_ratio;
                 self.counters.gnss_velocity_rejected += 1;
-                false
             }
-            UpdateOutcome::Singular => {
-                self.counters.singular_updates += 1;
-                false
-            }
+            UpdateOutcome::Singular => self.counters.singular_updates += 1,
         }
     }
 

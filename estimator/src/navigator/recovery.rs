@@ -232,8 +232,8 @@ impl Navigator {
     }
 
     /// Watches one position innovation: `nis` over 3 degrees of freedom, whether it was
-    /// accepted, its horizontal innovation and sigma. Returns whether the fix was used to
-    /// recover (position and velocity reset to it).
+    /// accepted, its horizontal innovation and sigma; recovers (resets to the fix, or
+    /// re-aligns) when the rejected fixes say the filter is wrong.
     pub(super) fn watch_position_innovation(
         &mut self,
         nis: f64,
@@ -241,7 +241,7 @@ impl Navigator {
         (time_s, z, sigma_m): (f64, Vector3<f64>, f64),
         position: &GnssPosition,
         velocity: Option<&GnssVelocity>,
-    ) -> bool {
+    ) {
         if self.nis.push(nis, 3.0) {
             self.widen_covariance(2.0);
             self.counters.covariance_inflations += 1;
@@ -249,27 +249,28 @@ impl Navigator {
         if accepted {
             self.rejections.clear();
             self.last_position_fused_s = Some(time_s);
-            return false;
+            return;
         }
         let since_fused_s = self
             .last_position_fused_s
             .map_or(f64::INFINITY, |t| time_s - t);
         let p = self.filter.covariance();
         let velocity_sigma = (p[(VEL, VEL)] + p[(VEL + 1, VEL + 1)]).max(0.0).sqrt();
+        let drift_mps = DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma;
         // How far the filter may have drifted since its last fix; after an outage any
         // distance (a filter that claimed too small a drift is exactly the one to recover).
         let after_outage = since_fused_s >= OUTAGE_S;
         let drift_m = if after_outage {
             f64::INFINITY
         } else {
-            (DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma) * since_fused_s
+            drift_mps * since_fused_s
                 + 3.0 * (p[(POS, POS)] + p[(POS + 1, POS + 1)]).max(0.0).sqrt()
         };
         let rejected = Rejected {
             time_s,
             z,
             sigma_m,
-            drift_mps: DRIFT_ALLOWANCE_MPS + 3.0 * velocity_sigma,
+            drift_mps,
             lat_lon_rad: (position.lat_rad, position.lon_rad),
             velocity_ne_mps: velocity.map(|v| {
                 let sigma = v
@@ -295,7 +296,7 @@ impl Navigator {
             .gnss_rejected_since_s
             .is_some_and(|since| time_s - since >= reset_after_s);
         if !(agree || persisting) {
-            return false;
+            return;
         }
         let (count, first_s) = self.recent_recoveries;
         self.recent_recoveries = if time_s - first_s <= RECOVERY_WINDOW_S {
@@ -306,10 +307,9 @@ impl Navigator {
         if self.recent_recoveries.0 >= RECOVERIES_TO_REALIGN {
             self.recent_recoveries = (0, f64::NEG_INFINITY);
             self.realign(time_s, Some(*position));
-            return false;
+            return;
         }
         self.reset_to_gnss(position, velocity, time_s);
-        true
     }
 
     /// Multiplies the position, velocity, attitude and sensor-error variances by `factor`,

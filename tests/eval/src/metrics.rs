@@ -3,7 +3,7 @@
 
 use ins_estimator::earth;
 use ins_estimator::eskf::SensorErrors;
-use ins_estimator::estimator::Estimator;
+use ins_estimator::estimator::{Estimator, physical_values};
 use ins_estimator::navigator::{Solution, status, wrap_pi};
 use ins_estimator::strapdown::NavState;
 use ins_sim::truth::TruthState;
@@ -219,17 +219,17 @@ pub fn summarise(errors: &[EpochError], outages: &[(f64, f64)]) -> Summary {
     let mut outage_end_claimed_m = Vec::new();
     let mut outage_recovery_s = Vec::new();
     for &(a, b) in outages {
-        let fused_after = errors
-            .iter()
-            .filter(|e| e.time_s >= b && is_aided(e))
-            .map(|e| e.time_s - e.dead_reckoning_s)
-            .find(|&fused_s| fused_s >= b - 1e-6);
         // Outages of a navigating solution that the drive outlasts long enough to tell.
         let navigating_before = aligned.first().is_some_and(|e| e.time_s <= a);
         let seen_after = errors
             .last()
             .is_some_and(|e| e.time_s >= b + RECOVERY_SEEN_S);
         if navigating_before && seen_after {
+            let fused_after = errors
+                .iter()
+                .filter(|e| e.time_s >= b && is_aided(e))
+                .map(|e| e.time_s - e.dead_reckoning_s)
+                .find(|&fused_s| fused_s >= b - 1e-6);
             outage_recovery_s.push(fused_after.map_or(f64::INFINITY, |t| t - b));
         }
         let within: Vec<&&EpochError> = aligned
@@ -295,10 +295,50 @@ pub fn run(estimator: &mut Estimator, drive: &Drive) -> Vec<EpochError> {
 pub fn replay(
     estimator: &mut Estimator,
     drive: &Drive,
+    each: impl FnMut(usize, Solution, &Estimator),
+) {
+    feed(
+        estimator,
+        drive,
+        |estimator, k| {
+            let sample = &drive.imu[k];
+            estimator.push_sample(sample.time_s, &drive.volts[k], None, sample.saturated_mask);
+        },
+        each,
+    );
+}
+
+/// [`replay`] of the drive's samples in physical units ([`physical_values`]), for an
+/// estimator made for them (`ins-eval kfgins`'s, `KfginsConfig::estimator`).
+pub fn replay_physical(
+    estimator: &mut Estimator,
+    drive: &Drive,
+    each: impl FnMut(usize, Solution, &Estimator),
+) {
+    feed(
+        estimator,
+        drive,
+        |estimator, k| {
+            let sample = &drive.imu[k];
+            let dt_s = k
+                .checked_sub(1)
+                .map_or(0.0, |j| sample.time_s - drive.imu[j].time_s);
+            let values = physical_values(&sample.data, dt_s);
+            estimator.push_sample(sample.time_s, &values, None, sample.saturated_mask);
+        },
+        each,
+    );
+}
+
+/// The loop of [`replay`]: `push` gives the estimator sample `k`.
+fn feed(
+    estimator: &mut Estimator,
+    drive: &Drive,
+    mut push: impl FnMut(&mut Estimator, usize),
     mut each: impl FnMut(usize, Solution, &Estimator),
 ) {
     let mut next_fix = 0;
-    for (k, (sample, volts)) in drive.imu.iter().zip(&drive.volts).enumerate() {
+    for (k, sample) in drive.imu.iter().enumerate() {
         while let Some(fix) = drive.gnss.get(next_fix) {
             if fix.time_s > sample.time_s {
                 break;
@@ -306,7 +346,7 @@ pub fn replay(
             estimator.push_gnss(*fix);
             next_fix += 1;
         }
-        estimator.push_sample(sample.time_s, volts, None, sample.saturated_mask);
+        push(estimator, k);
         if let Some(solution) = estimator.current_solution() {
             each(k, solution, estimator);
         }

@@ -10,7 +10,6 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context as _;
 use ins_config::Config;
-use ins_estimator::estimator::physical_values;
 use ins_sim::realism::GnssProfile;
 use ins_sim::scenario::Scenario;
 
@@ -229,19 +228,24 @@ pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow:
     let spec = profile.spec(seed, duration_s)?;
     let drive = simulate(&spec)?;
     let config = &spec.config;
-    let (errors, frozen, resets) = if profile.configured {
-        let mut estimator = ins_estimator::setup::estimator(config, config.filter().mode)
-            .context("the GNSS gate probability must be in (0, 1)")?;
-        let mut errors = Vec::with_capacity(drive.imu.len());
-        let mut frozen = FrozenCounter::default();
-        metrics::replay(&mut estimator, &drive, |k, solution, _| {
-            record(&drive, k, &solution, &mut errors, &mut frozen);
-        });
-        let resets = estimator.navigator().counters().filter_resets;
-        (errors, frozen.frozen, resets)
+    // With the installation's configuration on the channels' volts, or as `ins-eval kfgins`
+    // makes it without `--config` and `--mode`, on the samples in physical units.
+    let mut estimator = if profile.configured {
+        ins_estimator::setup::estimator(config, config.filter().mode)
+            .context("the GNSS gate probability must be in (0, 1)")?
     } else {
-        run_with_defaults(&drive)?
+        KfginsConfig::default().estimator(crate::kfgins::DEFAULT_MODE)?
     };
+    let mut errors = Vec::with_capacity(drive.imu.len());
+    let mut frozen = FrozenCounter::default();
+    let each = |k, solution: ins_estimator::navigator::Solution, _: &_| {
+        record(&drive, k, &solution, &mut errors, &mut frozen);
+    };
+    if profile.configured {
+        metrics::replay(&mut estimator, &drive, each);
+    } else {
+        metrics::replay_physical(&mut estimator, &drive, each);
+    }
     let summary = metrics::summarise(&errors, &drive.outages);
     Ok(Outcome {
         outages: drive.outages.len(),
@@ -259,8 +263,8 @@ pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow:
         heading_rms_deg: summary.heading_rms_rad.to_degrees(),
         nees_position: summary.nees_mean[0],
         align_s: summary.aligned_at_s.unwrap_or(f64::INFINITY),
-        resets,
-        frozen,
+        resets: estimator.navigator().counters().filter_resets,
+        frozen: frozen.frozen,
     })
 }
 
@@ -279,34 +283,6 @@ fn record(
         &metrics::truth_nav(truth),
         &drive.sensor_truth[k],
     ));
-}
-
-/// The estimator as `ins-eval kfgins` makes it without `--config` and `--mode`, on the drive's samples in
-/// physical units.
-fn run_with_defaults(drive: &Drive) -> anyhow::Result<(Vec<EpochError>, u64, u64)> {
-    let mut estimator = KfginsConfig::default().estimator(crate::kfgins::DEFAULT_MODE)?;
-    let mut errors = Vec::with_capacity(drive.imu.len());
-    let mut frozen = FrozenCounter::default();
-    let mut next_fix = 0;
-    let mut previous_s: Option<f64> = None;
-    for (k, sample) in drive.imu.iter().enumerate() {
-        while let Some(fix) = drive.gnss.get(next_fix) {
-            if fix.time_s > sample.time_s {
-                break;
-            }
-            estimator.push_gnss(*fix);
-            next_fix += 1;
-        }
-        let dt_s = previous_s.map_or(0.0, |t| sample.time_s - t);
-        previous_s = Some(sample.time_s);
-        let values = physical_values(&sample.data, dt_s);
-        estimator.push_sample(sample.time_s, &values, None, sample.saturated_mask);
-        if let Some(solution) = estimator.current_solution() {
-            record(drive, k, &solution, &mut errors, &mut frozen);
-        }
-    }
-    let resets = estimator.navigator().counters().filter_resets;
-    Ok((errors, frozen.frozen, resets))
 }
 
 /// Every profile's seeds, run on `threads` threads (jobs taken in order), with `progress`
