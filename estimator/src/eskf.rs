@@ -1,6 +1,7 @@
 //! The secondary filter's error-state Kalman filter: 24 error states over position, velocity,
-//! attitude, the IMU's residual errors and its mounting error, with the covariance propagated from a transition
-//! matrix accumulated over several IMU samples.
+//! attitude, the IMU's residual errors, the odometer's scale factor and the IMU's mounting
+//! error, with the covariance propagated from a transition matrix accumulated over several IMU
+//! samples.
 //!
 //! Error states (`x̂ − x` for the navigation states, `x − x̂` owed to the sensors), in this
 //! order, all resolved in NED unless said:
@@ -14,7 +15,11 @@
 //! | 12..15 | accelerometer bias still owed, FRD | m/s² |
 //! | 15..18 | gyro scale-factor error still owed, FRD | 1 |
 //! | 18..21 | accelerometer scale-factor error still owed, FRD | 1 |
-//! | 21..24 | mounting error still owed: roll, pitch, yaw of the vehicle frame against the body frame (`C_v^b = (I − [δμ×])·Ĉ_v^b`) | rad |
+//! | 21 | odometer scale-factor error still owed (`s_measured = (1 + k)·s_true`) | 1 |
+//! | 22..24 | mounting error still owed: pitch, yaw of the vehicle frame against the body frame (`C_v^b = (I − [δμ×])·Ĉ_v^b`, `δμ = (0, δμ_pitch, δμ_yaw)`) | rad |
+//!
+//! The mounting's roll is not a state: nothing in the vehicle frame observes it (the
+//! constraint and the odometer see the forward axis, and a roll about it changes neither).
 //!
 //! Continuous error dynamics (Shin, *Estimation techniques for low-cost inertial navigation*,
 //! 2005, §2.3, the model KF-GINS implements; Groves 2013 §14.2.4 gives the same in its own
@@ -26,7 +31,9 @@
 //! - each sensor state a first-order Gauss–Markov process `ẋ = −x/T + w`, `q = 2σ²/T`, or a
 //!   random walk when its correlation time is infinite;
 //! - the mounting error a random constant (`δμ̇ = 0`): no navigation state depends on it, only
-//!   the measurements in the vehicle frame (the land-vehicle constraint, the odometer) see it.
+//!   the measurements in the vehicle frame (the land-vehicle constraint, the odometer) see it;
+//! - the odometer's scale factor a random walk of [`ODOMETER_SCALE_WALK_PER_SQRT_S`] (tyre
+//!   pressure and wear change it slowly), seen only by the odometer.
 //!
 //! Why the covariance is not propagated at every IMU sample: `Φ·P·Φᵀ` for 24 states costs
 //! about 19 000 multiply-adds, a hundred times the strapdown step. Instead each sample adds its
@@ -67,9 +74,15 @@ pub const ACCEL_BIAS: usize = 12;
 pub const GYRO_SCALE: usize = 15;
 /// Index of the accelerometer scale-factor block.
 pub const ACCEL_SCALE: usize = 18;
-/// Index of the mounting-error block: the small rotation `δμ` (roll, pitch, yaw) still owed to
-/// the estimated vehicle-from-body rotation, `C_v^b = (I − [δμ×])·Ĉ_v^b`.
-pub const MOUNT: usize = 21;
+/// Index of the odometer's scale-factor error (one state).
+pub const ODOMETER_SCALE: usize = 21;
+/// Index of the mounting-error block: the pitch and yaw of the small rotation `δμ` still owed
+/// to the estimated vehicle-from-body rotation, `C_v^b = (I − [δμ×])·Ĉ_v^b` (two states; its
+/// roll is unobservable and not estimated).
+pub const MOUNT: usize = 22;
+/// The odometer scale factor's random walk, 1/√s: 0.06 % after an hour, what a tyre's
+/// warming changes its rolling radius by.
+pub const ODOMETER_SCALE_WALK_PER_SQRT_S: f64 = 1e-5;
 
 /// Error-state vector.
 pub type StateVector = SVector<f64, N>;
@@ -245,6 +258,9 @@ impl ErrorStateFilter {
                 }
             }
         }
+        if !self.frozen[ODOMETER_SCALE] {
+            self.q_diag[ODOMETER_SCALE] += ODOMETER_SCALE_WALK_PER_SQRT_S.powi(2) * dt;
+        }
         self.accumulated_s += dt;
     }
 
@@ -353,7 +369,9 @@ impl ErrorStateFilter {
         self.sensor.accel_bias_mps2 += dx.fixed_rows::<3>(ACCEL_BIAS);
         self.sensor.gyro_scale += dx.fixed_rows::<3>(GYRO_SCALE);
         self.sensor.accel_scale += dx.fixed_rows::<3>(ACCEL_SCALE);
-        self.sensor.mounting_rad += dx.fixed_rows::<3>(MOUNT);
+        self.sensor.odometer_scale += dx[ODOMETER_SCALE];
+        self.sensor.mounting_rad.y += dx[MOUNT];
+        self.sensor.mounting_rad.z += dx[MOUNT + 1];
     }
 
     /// Whether the covariance and sensor errors are all finite.

@@ -15,6 +15,7 @@
 //! | strapdown mechanisation | [`strapdown`], on the WGS-84 model [`earth`] |
 //! | the whole estimator in one of the modes of `filter.mode` | [`modes::Estimator`] (`joint`: the sensor errors as the secondary filter's states) |
 //! | standstill (zero-velocity and zero-rate updates) | [`standstill`] |
+//! | wheel pulses to speeds (DESIGN.md's optional odometer) | [`odometer`]; fused with a scale-factor state by the navigator |
 //!
 //! Around the filters: the configuration from an installation's ([`setup`], which also
 //! converts volts to physical units), messages to filter inputs ([`inputs`], volts from
@@ -28,6 +29,7 @@ pub mod eskf;
 pub mod inputs;
 pub mod modes;
 pub mod navigator;
+pub mod odometer;
 pub mod pipeline;
 pub mod primary;
 pub mod setup;

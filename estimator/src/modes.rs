@@ -15,6 +15,7 @@ use crate::cascade::{
 };
 use crate::eskf::ErrorDrift;
 use crate::navigator::{GnssSample, ImuData, ImuSample, Navigator, NavigatorConfig, Solution};
+use crate::odometer::{Odometer, OdometerCounters};
 
 /// The primary and secondary filters together. See the module documentation.
 #[derive(Debug, Clone)]
@@ -22,6 +23,8 @@ pub struct Estimator {
     mode: FilterMode,
     cascade: Cascade,
     navigator: Navigator,
+    /// Wheel pulses to speeds, with an odometer in the configuration.
+    odometer: Option<Odometer>,
 }
 
 /// The cascade's mode for a filter mode.
@@ -71,6 +74,7 @@ impl Estimator {
         Some(Self {
             mode,
             cascade,
+            odometer: config.odometer.map(Odometer::new),
             navigator: Navigator::new(config)?,
         })
     }
@@ -113,6 +117,24 @@ impl Estimator {
             }
         }
         accepted
+    }
+
+    /// The board channel whose code counts wheel pulses, with an odometer configured.
+    pub fn odometer_channel(&self) -> Option<usize> {
+        self.odometer.as_ref().map(|o| o.config().channel_index)
+    }
+
+    /// The wheel-pulse count (the channel's code) of the sample at `time_s`; give it before
+    /// the sample. Ignored without an odometer.
+    pub fn push_wheel_count(&mut self, time_s: f64, count: u64) {
+        if let Some(sample) = self.odometer.as_mut().and_then(|o| o.push(time_s, count)) {
+            self.navigator.push_odometer(sample);
+        }
+    }
+
+    /// The odometer's counters (pulses to speeds), with one configured.
+    pub fn odometer_counters(&self) -> Option<OdometerCounters> {
+        self.odometer.as_ref().map(Odometer::counters)
     }
 
     /// A GNSS fix, to the secondary filter and to the primary filters' references.
@@ -186,6 +208,9 @@ impl Estimator {
     pub fn restart_timeline(&mut self, navigator: Navigator) {
         self.navigator = navigator;
         self.cascade.restart_timeline();
+        if let Some(odometer) = self.odometer.as_mut() {
+            odometer.restart();
+        }
     }
 }
 

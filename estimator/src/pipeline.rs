@@ -296,6 +296,15 @@ impl EstimatorPipeline {
             self.give_navigator(fix);
         }
         let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
+        if let Some(index) = self.estimator.odometer_channel() {
+            // An invalid code (or a missing channel) leaves a gap the odometer restarts after.
+            let count = (index < n && raw.invalid_code_mask & (1 << index) == 0)
+                .then(|| raw.codes.get(index).and_then(|&c| u64::try_from(c).ok()))
+                .flatten();
+            if let Some(count) = count {
+                self.estimator.push_wheel_count(time_s, count);
+            }
+        }
         let volts = raw.volts.get(..n).unwrap_or(&[]);
         if !self
             .estimator
@@ -481,7 +490,8 @@ impl EstimatorPipeline {
                 + c.odometer_updates,
             updates_rejected: c.gnss_position_rejected
                 + c.gnss_velocity_rejected
-                + c.zero_velocity_rejected,
+                + c.zero_velocity_rejected
+                + c.odometer_rejected,
             // A new timeline restarts the filter: a reset too.
             filter_resets: c.filter_resets + self.counters.timeline_restarts,
             nan_guard_trips: c.nan_guard_trips,
@@ -555,6 +565,8 @@ fn sum_counters(a: &NavigatorCounters, b: &NavigatorCounters) -> NavigatorCounte
         zero_velocity_rejected: a.zero_velocity_rejected + b.zero_velocity_rejected,
         zero_rate_updates: a.zero_rate_updates + b.zero_rate_updates,
         odometer_updates: a.odometer_updates + b.odometer_updates,
+        odometer_rejected: a.odometer_rejected + b.odometer_rejected,
+        odometer_dropped: a.odometer_dropped + b.odometer_dropped,
         singular_updates: a.singular_updates + b.singular_updates,
         filter_resets: a.filter_resets + b.filter_resets,
         nan_guard_trips: a.nan_guard_trips + b.nan_guard_trips,

@@ -9,7 +9,7 @@ use nalgebra::{Rotation3, Vector3};
 
 use crate::cascade::{CascadeChannel, Quantity};
 use crate::eskf::ErrorDrift;
-use crate::navigator::{ImuData, NavigatorConfig};
+use crate::navigator::{ImuData, NavigatorConfig, OdometerConfig};
 use crate::primary::ChannelParams;
 
 /// The navigator's configuration for an installation: noise and error processes from the
@@ -55,7 +55,7 @@ pub fn navigator_config(config: &Config) -> NavigatorConfig {
     nav.standstill.max_gnss_speed_mps = filter.standstill_max_gnss_speed_mps;
     nav.zero_velocity_sigma_mps = filter.zero_velocity_sigma_mps;
     nav.zero_rate_sigma_radps = filter.zero_rate_sigma_dps * deg;
-    nav.odometer_speed_sigma_mps = filter.odometer_speed_sigma_mps;
+    nav.odometer = odometer_config(config);
     nav.initial_position_sigma_m = filter.initial_position_sigma_m;
     nav.initial_velocity_sigma_mps = filter.initial_velocity_sigma_mps;
     nav.initial_tilt_sigma_rad = filter.initial_tilt_sigma_deg * deg;
@@ -66,6 +66,31 @@ pub fn navigator_config(config: &Config) -> NavigatorConfig {
     nav.vehicle_from_body =
         Rotation3::from_matrix_unchecked(nalgebra::Matrix3::from_fn(|i, j| m[i][j]));
     nav
+}
+
+/// The odometer of an installation with a wheel-pulse channel. The count wraps at the ADC's
+/// range when `[board.adc]` gives it, else at 2³¹ (a wrap then restarts the count, counted as a
+/// jump).
+pub fn odometer_config(config: &Config) -> Option<OdometerConfig> {
+    let filter = config.filter();
+    config.channels().iter().find_map(|c| match &c.role {
+        ChannelRole::WheelPulse(w) => Some(OdometerConfig {
+            channel_index: c.index,
+            metres_per_pulse: w.metres_per_pulse,
+            count_modulus: 1_u64
+                << config
+                    .board()
+                    .adc
+                    .as_ref()
+                    .map_or(31, |adc| adc.bits.min(31)),
+            lever_arm_body_m: Vector3::from(filter.odometer_lever_arm_body_m),
+            speed_sigma_mps: filter.odometer_speed_sigma_mps,
+            scale_sigma: filter.odometer_scale_sigma,
+            window_s: filter.odometer_window_s,
+            max_gap_s: filter.max_sample_gap_s,
+        }),
+        _ => None,
+    })
 }
 
 /// One inertial channel's figures in SI units.

@@ -6,7 +6,9 @@
 use ins_estimator::earth;
 use ins_estimator::navigator::{
     GnssPosition, GnssSample, GnssVelocity, ImuData, ImuSample, Navigator, NavigatorConfig,
+    OdometerConfig,
 };
+use ins_estimator::odometer::Odometer;
 use ins_estimator::strapdown::{NavState, Strapdown};
 use ins_testkit::alloc::{CountingAllocator, allocations};
 use nalgebra::{UnitQuaternion, Vector3};
@@ -51,7 +53,20 @@ fn navigator_samples_and_fixes_do_not_allocate() {
     let lat = 0.8;
     let mut config = NavigatorConfig::typical_mems();
     config.fixed_delay_horizon_s = 0.3;
+    let odometer_config = OdometerConfig {
+        channel_index: 6,
+        metres_per_pulse: 0.05,
+        count_modulus: 1 << 16,
+        lever_arm_body_m: Vector3::new(-1.2, 0.0, 0.4),
+        speed_sigma_mps: 0.1,
+        scale_sigma: 0.02,
+        window_s: 0.5,
+        max_gap_s: 0.5,
+    };
+    config.odometer = Some(odometer_config);
     let mut navigator = Navigator::new(config).unwrap();
+    let mut odometer = Odometer::new(odometer_config);
+    let mut distance_m = 0.0;
     let attitude = UnitQuaternion::from_euler_angles(0.01, -0.02, 0.4);
     let body_from_nav = attitude.inverse();
     let data = ImuData::Rates {
@@ -81,8 +96,9 @@ fn navigator_samples_and_fixes_do_not_allocate() {
             data,
             saturated_mask: if k % 500 == 0 { 0b100 } else { 0 },
         });
-        if k % 50 == 0 {
-            navigator.push_odometer_speed(speed_mps);
+        distance_m += speed_mps * 0.01;
+        if let Some(sample) = odometer.push(t, (distance_m / 0.05) as u64) {
+            navigator.push_odometer(sample);
         }
         std::hint::black_box(navigator.current_solution());
     };
@@ -96,6 +112,7 @@ fn navigator_samples_and_fixes_do_not_allocate() {
     assert_eq!(allocations() - before, 0);
     let counters = navigator.counters();
     assert!(counters.gnss_position_accepted > 0 && counters.zero_velocity_updates > 0);
+    assert!(counters.odometer_updates > 0, "{counters:?}");
     assert!(
         counters.constraint_updates > 0 || counters.gnss_velocity_rejected > 0,
         "{counters:?}"

@@ -1,5 +1,6 @@
 //! The sensor errors the filter estimates and feeds back (biases and scale factors of the
-//! gyros and accelerometers, FRD body frame, and the IMU's mounting error), their drift models,
+//! gyros and accelerometers, FRD body frame, the odometer's scale factor and the IMU's mounting
+//! error), their drift models,
 //! and the IMU's white noise.
 
 use nalgebra::Vector3;
@@ -87,8 +88,12 @@ pub struct SensorErrors {
     /// Accelerometer scale-factor error.
     pub accel_scale: Vector3<f64>,
     /// The mounting error found so far, rad: the vehicle-from-body rotation is
-    /// `R(−μ)·C_v^b` of the installation's `C_v^b` (small angles, roll, pitch, yaw).
+    /// `R(−μ)·C_v^b` of the installation's `C_v^b` (small angles, roll, pitch, yaw; the roll
+    /// stays zero).
     pub mounting_rad: Vector3<f64>,
+    /// The odometer's scale-factor error: the wheel pulses' speed is `(1 + k)` times the
+    /// true one (0 without an odometer).
+    pub odometer_scale: f64,
 }
 
 impl SensorErrors {
@@ -125,5 +130,6 @@ impl SensorErrors {
         ]
         .iter()
         .all(|v| v.iter().all(|x| x.is_finite()))
+            && self.odometer_scale.is_finite()
     }
 }

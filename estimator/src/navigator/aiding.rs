@@ -9,9 +9,14 @@ use super::{
     wrap_pi,
 };
 use crate::earth;
-use crate::eskf::{self, ATT, GYRO_BIAS, MOUNT, N, POS, UpdateOutcome, VEL};
+use crate::eskf::{self, ATT, GYRO_BIAS, MOUNT, N, ODOMETER_SCALE, POS, UpdateOutcome, VEL};
+use crate::odometer::OdometerSample;
 use crate::standstill::GroundVelocity;
 use crate::strapdown::NavState;
+
+/// Below this estimated forward speed the vehicle is reversing and the odometer's (unsigned)
+/// speed is taken as backwards, m/s.
+const REVERSING_MPS: f64 = 0.3;
 
 /// Most fixes the line for the standstill detector's GNSS speed runs through.
 const STANDSTILL_TRACK_FIXES: usize = 6;
@@ -233,8 +238,10 @@ impl Navigator {
             for k in 0..3 {
                 h[(row, VEL + k)] = vv.h_vel[(axis, k)];
                 h[(row, ATT + k)] = vv.h_att[(axis, k)];
-                h[(row, MOUNT + k)] = vv.h_mount[(axis, k)];
             }
+            // The mounting's pitch and yaw (its roll is no state).
+            h[(row, MOUNT)] = vv.h_mount[(axis, 1)];
+            h[(row, MOUNT + 1)] = vv.h_mount[(axis, 2)];
         }
         h
     }
@@ -361,24 +368,52 @@ impl Navigator {
         }
     }
 
-    /// A wheel-pulse odometer's speed along the vehicle's forward axis, m/s, at the filter's
-    /// current instant (call between samples; it is applied to the delayed state).
-    pub fn push_odometer_speed(&mut self, speed_mps: f64) {
-        if self.phase != Phase::Navigating || !speed_mps.is_finite() {
-            return;
+    /// Fuses the queued odometer speeds whose time of validity the filter has reached.
+    pub(super) fn fuse_due_odometer(&mut self, time_s: f64) {
+        while let Some(sample) = self.odometer_queue.front().copied() {
+            if sample.time_s > time_s {
+                break;
+            }
+            self.odometer_queue.pop_front();
+            if self.phase == Phase::Navigating {
+                self.odometer_update(&sample);
+            }
         }
+    }
+
+    /// The odometer's speed: `z = (1 + k̂)·ŝ − s̃` with `ŝ = [Ĉ_v^b·(Ĉ_n^b·v̂ + ω × l)]_x` the
+    /// estimated forward speed of the measuring point (Groves 2013 §16.1.7 with a scale
+    /// factor), `H = (1 + k̂)·H_s` for the velocity, attitude and mounting and `−ŝ` for the
+    /// scale-factor error `δk = k − k̂`. The lever-arm term's Jacobian in the gyro bias is left
+    /// out (a 1 °/s bias on a 1.5 m arm is 0.03 m/s, below the speed's sigma). Gated.
+    fn odometer_update(&mut self, sample: &OdometerSample) {
+        let Some(odometer) = self.config.odometer else {
+            return;
+        };
         self.filter.flush();
         let nav = *self.strapdown.state();
         let vv = self.vehicle_velocity(&nav);
-        let h = Self::vehicle_velocity_rows(&vv, [0]);
-        let z = SVector::<f64, 1>::new(vv.v_vehicle_mps.x - speed_mps);
-        let r = SMatrix::<f64, 1, 1>::new(self.config.odometer_speed_sigma_mps.powi(2));
+        let lever_rate =
+            self.vehicle_from_body() * self.last_rate.cross(&odometer.lever_arm_body_m);
+        let forward_mps = vv.v_vehicle_mps.x + lever_rate.x;
+        let speed_mps = if forward_mps < -REVERSING_MPS {
+            -sample.speed_mps
+        } else {
+            sample.speed_mps
+        };
+        let scale = 1.0 + self.filter.sensor_errors().odometer_scale;
+        let mut h = Self::vehicle_velocity_rows(&vv, [0]) * scale;
+        h[(0, ODOMETER_SCALE)] = -forward_mps;
+        let z = SVector::<f64, 1>::new(scale * forward_mps - speed_mps);
+        let r = SMatrix::<f64, 1, 1>::new(sample.sigma_mps.powi(2));
         let mut nav_mut = nav;
-        if let UpdateOutcome::Accepted { .. } =
-            self.filter.update(&mut nav_mut, &z, &h, &r, self.gate_1)
-        {
-            self.counters.odometer_updates += 1;
-            self.apply(nav_mut);
+        match self.filter.update(&mut nav_mut, &z, &h, &r, self.gate_1) {
+            UpdateOutcome::Accepted { .. } => {
+                self.counters.odometer_updates += 1;
+                self.apply(nav_mut);
+            }
+            UpdateOutcome::Rejected { .. } => self.counters.odometer_rejected += 1,
+            UpdateOutcome::Singular => self.counters.singular_updates += 1,
         }
     }
 }

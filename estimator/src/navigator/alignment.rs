@@ -6,7 +6,8 @@ use nalgebra::{SVector, UnitQuaternion, Vector3};
 use super::{GnssPosition, GnssSample, MotionFix, Navigator, Phase, set_uncorrelated, wrap_pi};
 use crate::earth;
 use crate::eskf::{
-    ACCEL_BIAS, ACCEL_SCALE, ATT, Covariance, GYRO_BIAS, GYRO_SCALE, MOUNT, N, POS, VEL,
+    ACCEL_BIAS, ACCEL_SCALE, ATT, Covariance, GYRO_BIAS, GYRO_SCALE, MOUNT, N, ODOMETER_SCALE, POS,
+    VEL,
 };
 use crate::standstill::GroundVelocity;
 use crate::strapdown::{NavState, Strapdown};
@@ -103,8 +104,11 @@ impl Navigator {
                 diag[block + k] = sigma * sigma;
             }
         }
-        for k in 1..3 {
+        for k in 0..2 {
             diag[MOUNT + k] = cfg.mounting_sigma_rad.powi(2);
+        }
+        if let Some(odometer) = &cfg.odometer {
+            diag[ODOMETER_SCALE] = odometer.scale_sigma.powi(2);
         }
         Covariance::from_diagonal(&diag)
     }

@@ -3,6 +3,7 @@
 use nalgebra::{Rotation3, Vector3};
 
 use crate::eskf::{self, ImuNoise};
+pub use crate::odometer::OdometerConfig;
 pub use crate::standstill::StandstillConfig;
 
 /// Configuration of the navigator. Units in the names; angles in rad.
@@ -66,8 +67,8 @@ pub struct NavigatorConfig {
     pub zero_velocity_sigma_mps: f64,
     /// Zero-rate update sigma, rad/s.
     pub zero_rate_sigma_radps: f64,
-    /// Odometer speed sigma, m/s.
-    pub odometer_speed_sigma_mps: f64,
+    /// The wheel-pulse odometer, if the installation has one.
+    pub odometer: Option<OdometerConfig>,
     /// Initial position sigma, m.
     pub initial_position_sigma_m: f64,
     /// Initial velocity sigma, m/s.
@@ -138,7 +139,7 @@ impl NavigatorConfig {
             },
             zero_velocity_sigma_mps: 0.02,
             zero_rate_sigma_radps: 0.1 * deg,
-            odometer_speed_sigma_mps: 0.1,
+            odometer: None,
             initial_position_sigma_m: 10.0,
             initial_velocity_sigma_mps: 1.0,
             initial_tilt_sigma_rad: 5.0 * deg,

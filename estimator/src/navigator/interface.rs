@@ -136,6 +136,11 @@ pub struct NavigatorCounters {
     pub zero_rate_updates: u64,
     /// Odometer updates fused.
     pub odometer_updates: u64,
+    /// Odometer updates rejected by the gate (slip, a wrong scale).
+    pub odometer_rejected: u64,
+    /// Odometer speeds refused: late, out of order, absurd, no odometer configured, or pushed
+    /// out of a full queue.
+    pub odometer_dropped: u64,
     /// Measurement updates with a singular innovation covariance.
     pub singular_updates: u64,
     /// Filter resets (NaN guard, time fault, GNSS disagreement).

@@ -30,7 +30,10 @@ use std::collections::VecDeque;
 use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 use crate::chi2;
-use crate::eskf::{ACCEL_BIAS, ACCEL_SCALE, Covariance, ErrorStateFilter, MOUNT, SensorErrors};
+use crate::eskf::{
+    ACCEL_BIAS, ACCEL_SCALE, Covariance, ErrorStateFilter, MOUNT, ODOMETER_SCALE, SensorErrors,
+};
+use crate::odometer::OdometerSample;
 use crate::standstill::{GroundVelocity, PositionTrack, StandstillDetector};
 use crate::strapdown::{NavState, Strapdown};
 
@@ -42,7 +45,7 @@ mod propagation;
 mod recovery;
 mod solution;
 
-pub use config::{NavigatorConfig, StandstillConfig};
+pub use config::{NavigatorConfig, OdometerConfig, StandstillConfig};
 pub use interface::*;
 use recovery::{NisMonitor, Rejections};
 
@@ -59,6 +62,8 @@ const MAX_PLAUSIBLE_POSITION_VAR_M2: f64 = 1e12;
 pub const ROLL_LEVEL_INTERVAL_S: f64 = 5.0;
 /// Capacity of the queue of fixes waiting for their time.
 const GNSS_QUEUE: usize = 64;
+/// Odometer speeds queued at most: a horizon of 10 s at two a second, with room.
+const ODOMETER_QUEUE: usize = 32;
 /// Highest IMU rate the delay queue is sized for, Hz; beyond it the horizon shrinks (counted).
 const MAX_IMU_RATE_HZ: f64 = 2_000.0;
 
@@ -108,6 +113,8 @@ pub struct Navigator {
     /// Samples waiting for the horizon, and fixes waiting for their time.
     imu_queue: VecDeque<Prepared>,
     gnss_queue: VecDeque<GnssSample>,
+    /// Odometer speeds waiting for the filter to reach their time, oldest first.
+    odometer_queue: VecDeque<OdometerSample>,
     /// Time of the newest sample accepted, and of the newest processed by the filter.
     newest_time_s: Option<f64>,
     filter_time_s: Option<f64>,
@@ -187,14 +194,15 @@ impl Navigator {
         let capacity = ((config.fixed_delay_horizon_s * MAX_IMU_RATE_HZ).ceil() as usize).max(4);
         let mut filter =
             ErrorStateFilter::new(Covariance::zeros(), config.noise, SensorErrors::default());
-        // The mounting's roll: nothing in the vehicle frame observes it. With the reduced set
-        // the constraint is what holds the attitude (no lateral accelerometer), so the
-        // mounting stays as installed there too (estimated, the joint filter's heading error
-        // on the paper's set went from 13 to 42 degrees).
-        filter.freeze(MOUNT);
+        // With the reduced set the constraint is what holds the attitude (no lateral
+        // accelerometer), so the mounting stays as installed there (estimated, the joint
+        // filter's heading error on the paper's set went from 13 to 42 degrees).
         if config.mounting_sigma_rad == 0.0 || config.reduced_set {
+            filter.freeze(MOUNT);
             filter.freeze(MOUNT + 1);
-            filter.freeze(MOUNT + 2);
+        }
+        if config.odometer.is_none() {
+            filter.freeze(ODOMETER_SCALE);
         }
         if config.reduced_set {
             // No accelerometers across the vehicle: nothing to estimate for them.
@@ -218,6 +226,7 @@ impl Navigator {
             saved: None,
             imu_queue: VecDeque::with_capacity(capacity),
             gnss_queue: VecDeque::with_capacity(GNSS_QUEUE),
+            odometer_queue: VecDeque::with_capacity(ODOMETER_QUEUE),
             newest_time_s: None,
             filter_time_s: None,
             last_rates: None,
@@ -338,6 +347,34 @@ impl Navigator {
             .rposition(|queued| queued.time_s <= fix.time_s)
             .map_or(0, |i| i + 1);
         self.gnss_queue.insert(at, fix);
+    }
+
+    /// Queues an odometer speed for fusion at its time of validity. Refused (counted) without
+    /// an odometer in the configuration, when the filter has passed its time, or out of
+    /// order; the oldest goes when the queue is full.
+    pub fn push_odometer(&mut self, sample: OdometerSample) {
+        let late = self.filter_time_s.is_some_and(|t| sample.time_s < t);
+        let out_of_order = self
+            .odometer_queue
+            .back()
+            .is_some_and(|newest| sample.time_s <= newest.time_s);
+        if self.config.odometer.is_none()
+            || late
+            || out_of_order
+            || !(sample.time_s.is_finite()
+                && sample.speed_mps.is_finite()
+                && sample.speed_mps >= 0.0
+                && sample.sigma_mps.is_finite()
+                && sample.sigma_mps > 0.0)
+        {
+            self.counters.odometer_dropped += 1;
+            return;
+        }
+        if self.odometer_queue.len() == ODOMETER_QUEUE {
+            self.odometer_queue.pop_front();
+            self.counters.odometer_dropped += 1;
+        }
+        self.odometer_queue.push_back(sample);
     }
 
     /// Takes one IMU sample: queues it, runs the filter over every sample older than the

@@ -126,6 +126,7 @@ impl Navigator {
         if self.phase == Phase::Unaligned {
             self.filter_time_s = Some(sample.time_s);
             self.fuse_due_gnss(sample.time_s);
+            self.fuse_due_odometer(sample.time_s);
             self.try_level_at_rest(sample.time_s);
             return;
         }
@@ -173,6 +174,7 @@ impl Navigator {
                 }
             }
         }
+        self.fuse_due_odometer(sample.time_s);
         self.fuse_due_gnss(sample.time_s);
         if !(self.filter.is_finite() && self.strapdown.state().is_finite() && self.plausible()) {
             self.nan_reset(sample.time_s);

@@ -333,6 +333,25 @@ fn check(file: ConfigFile, mut report: Report) -> Result<Config, Report> {
             .collect();
         detect(&keyed, &mut report)
     });
+    let wheel_pulses = channels.as_ref().is_some_and(|channels| {
+        channels
+            .iter()
+            .any(|c| matches!(c.role, ChannelRole::WheelPulse(_)))
+    });
+    let filter = &file.filter;
+    if wheel_pulses && filter.odometer_window_s > 2.0 * filter.fixed_delay_horizon_s {
+        report.error(
+            "filter.odometer_window_s",
+            format!(
+                "{} s is more than twice filter.fixed_delay_horizon_s ({} s): the wheel pulses' \
+                 speed is valid at the window's middle, which the filter would have passed; \
+                 allowed: at most {} s",
+                filter.odometer_window_s,
+                filter.fixed_delay_horizon_s,
+                2.0 * filter.fixed_delay_horizon_s
+            ),
+        );
+    }
     if sensor_set == Some(SensorSet::PaperReduced) {
         let angle_deg = file.mounting.rotation_angle_deg();
         if angle_deg > REDUCED_SET_MAX_MOUNTING_DEG {

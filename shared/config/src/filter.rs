@@ -99,9 +99,21 @@ pub struct FilterConfig {
     /// Sigma in °/s of the zero-rate update at standstill (the gyros then read Earth rate
     /// only); default 0.1.
     pub zero_rate_sigma_dps: f64,
-    /// Sigma in m/s of the wheel-pulse speed, used only with a wheel-pulse channel;
-    /// default 0.1.
+    /// Sigma in m/s of the wheel-pulse speed beyond the pulses' own quantisation (slip, an
+    /// uneven road), used only with a wheel-pulse channel; default 0.1.
     pub odometer_speed_sigma_mps: f64,
+    /// Initial sigma of the odometer's scale-factor error, relative (tyre wear and pressure
+    /// make `metres_per_pulse` wrong by a per cent or two); the filter estimates it while GNSS
+    /// is there; default 0.02.
+    pub odometer_scale_sigma: f64,
+    /// Interval over which wheel pulses are counted into one speed, s: one pulse in it is
+    /// the speed's resolution. At most twice `fixed_delay_horizon_s` (the speed is valid at
+    /// the interval's middle, which the filter must not have passed); default 0.5.
+    pub odometer_window_s: f64,
+    /// Where the odometer measures, in the IMU's body frame, FRD, m: the point whose speed
+    /// the pulses count (the middle of the axle for an averaged axle speed, the wheel's
+    /// centre for one wheel); default [0, 0, 0].
+    pub odometer_lever_arm_body_m: [f64; 3],
     /// Initial horizontal and vertical position sigma in m; default 10.
     pub initial_position_sigma_m: f64,
     /// Initial velocity sigma in m/s; default 1.
@@ -136,6 +148,9 @@ impl Default for FilterConfig {
             zero_velocity_sigma_mps: 0.02,
             zero_rate_sigma_dps: 0.1,
             odometer_speed_sigma_mps: 0.1,
+            odometer_scale_sigma: 0.02,
+            odometer_window_s: 0.5,
+            odometer_lever_arm_body_m: [0.0; 3],
             initial_position_sigma_m: 10.0,
             initial_velocity_sigma_mps: 1.0,
             initial_tilt_sigma_deg: 5.0,
@@ -155,7 +170,7 @@ impl FilterConfig {
         report: &mut Report,
     ) {
         use Allowed::{AtLeastBelow, Between, PositiveUpTo};
-        let checks: [(&str, f64, Allowed); 21] = [
+        let checks: [(&str, f64, Allowed); 23] = [
             (
                 "gnss_gate_probability",
                 self.gnss_gate_probability,
@@ -237,6 +252,16 @@ impl FilterConfig {
                 PositiveUpTo(10.0),
             ),
             (
+                "odometer_scale_sigma",
+                self.odometer_scale_sigma,
+                PositiveUpTo(0.5),
+            ),
+            (
+                "odometer_window_s",
+                self.odometer_window_s,
+                PositiveUpTo(10.0),
+            ),
+            (
                 "initial_position_sigma_m",
                 self.initial_position_sigma_m,
                 PositiveUpTo(1.0e6),
@@ -265,6 +290,13 @@ impl FilterConfig {
         let mut ok = true;
         for (name, value, allowed) in checks {
             ok &= report.check(&format!("filter.{name}"), value, allowed);
+        }
+        for (i, &component) in self.odometer_lever_arm_body_m.iter().enumerate() {
+            ok &= report.check(
+                &format!("filter.odometer_lever_arm_body_m[{i}]"),
+                component,
+                Between(-20.0, 20.0),
+            );
         }
         // The cross-checks below compare values that must first be in range.
         if !ok {

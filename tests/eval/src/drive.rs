@@ -48,6 +48,9 @@ pub struct Drive {
     /// Each channel's output at each IMU sample (same index), V; what the primary filters
     /// see. `imu` is these through the nominal calibration.
     pub volts: Vec<[f64; MAX_CHANNELS]>,
+    /// Each sample's channel codes (−1 beyond the board's channels): a wheel-pulse channel's
+    /// running count.
+    pub codes: Vec<[i32; MAX_CHANNELS]>,
     /// Each channel's true offset `b` (V) and sensitivity drift `dk` (V per SI unit) at each
     /// IMU sample.
     pub channel_truth: Vec<[(f64, f64); MAX_CHANNELS]>,
@@ -83,6 +86,7 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
         truth: Vec::with_capacity(steps + 1),
         sensor_truth: Vec::with_capacity(steps + 1),
         volts: Vec::with_capacity(steps + 1),
+        codes: Vec::with_capacity(steps + 1),
         channel_truth: Vec::with_capacity(steps + 1),
         gnss: Vec::new(),
         outages: Vec::new(),
@@ -163,6 +167,14 @@ pub fn simulate(spec: &DriveSpec) -> anyhow::Result<Drive> {
             channel_truth[i] = (t.offset_v, t.sensitivity_drift_v_per_si);
         }
         drive.volts.push(channel_volts);
+        let mut channel_codes = [-1; MAX_CHANNELS];
+        for (slot, code) in channel_codes
+            .iter_mut()
+            .zip(&codes.codes[..usize::from(codes.n)])
+        {
+            *slot = *code;
+        }
+        drive.codes.push(channel_codes);
         drive.channel_truth.push(channel_truth);
     }
     drive.outages = outages(&drive.gnss, spec.duration_s);

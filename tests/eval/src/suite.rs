@@ -9,7 +9,7 @@ use std::sync::Mutex;
 use std::sync::atomic::{AtomicUsize, Ordering};
 
 use anyhow::Context as _;
-use ins_config::Config;
+use ins_config::{Config, FilterMode};
 use ins_sim::realism::GnssProfile;
 use ins_sim::scenario::Scenario;
 
@@ -35,14 +35,41 @@ pub enum Grade {
     Consumer,
 }
 
+/// Distance per pulse of the odometer profiles, m: an ABS ring of 48 teeth on a 1.9 m tyre,
+/// both rear wheels' pulses counted (0.02 m).
+pub const ODOMETER_METRES_PER_PULSE: f64 = 0.02;
+
 impl Grade {
-    fn config(self) -> anyhow::Result<Config> {
+    /// The installation; with `odometer_lever_arm_body_m`, with a wheel-pulse channel after the
+    /// others counting the rear axle's pulses, measured there.
+    fn config(self, odometer_lever_arm_body_m: Option<[f64; 3]>) -> anyhow::Result<Config> {
         let text = match self {
             Self::Paper => PAPER,
             Self::Mems => MEMS,
             Self::Consumer => CONSUMER,
         };
-        Config::from_toml_str(text).map_err(|e| anyhow::anyhow!("{self:?} configuration: {e}"))
+        let config = Config::from_toml_str(text)
+            .map_err(|e| anyhow::anyhow!("{self:?} configuration: {e}"))?;
+        let Some([x, y, z]) = odometer_lever_arm_body_m else {
+            return Ok(config);
+        };
+        let n = config.board().channels;
+        let text =
+            text.replacen(
+                &format!("channels = {n}"),
+                &format!("channels = {}", n + 1),
+                1,
+            )
+            .replacen(
+                "[filter]",
+                &format!("[filter]\nodometer_lever_arm_body_m = [{x}, {y}, {z}]"),
+                1,
+            ) + &format!(
+                "\n[[channel]]\nindex = {n}\nkind = \"wheel-pulse\"\nmetres_per_pulse = \
+                 {ODOMETER_METRES_PER_PULSE}\n"
+            );
+        Config::from_toml_str(&text)
+            .map_err(|e| anyhow::anyhow!("{self:?} configuration with an odometer: {e}"))
     }
 
     fn name(self) -> &'static str {
@@ -84,6 +111,10 @@ pub struct Profile {
     /// Whether the estimator gets the installation's configuration (else its defaults, as
     /// `ins-eval kfgins` without `--config`).
     pub configured: bool,
+    /// With the installation's configuration, the mode instead of its `filter.mode`.
+    pub mode: Option<FilterMode>,
+    /// A wheel-pulse odometer on the rear axle (configured profiles only).
+    pub odometer: bool,
 }
 
 impl Profile {
@@ -99,10 +130,13 @@ impl Profile {
             Receiver::Multipath => " multipath",
         };
         format!(
-            "{} {}{bias}{receiver}{}{}",
+            "{} {}{bias}{receiver}{}{}{}{}",
             self.scenario,
             self.grade.name(),
             if self.velocity { "" } else { " pos-only" },
+            if self.odometer { " odo" } else { "" },
+            self.mode
+                .map_or(String::new(), |m| format!(" {}", m.name())),
             if self.configured { "" } else { " defaults" },
         )
     }
@@ -136,9 +170,14 @@ impl Profile {
             imu.accel_turn_on_bias_mps2 = [0.5 * f * a, 1.5 * f * a];
         }
         let duration_s = duration_s.unwrap_or(scenario.duration_s);
+        // The odometer measures at the rear axle's centre: the IMU's lever arm from there,
+        // reversed (the installations say the IMU is not turned).
+        let odometer_lever_arm = self
+            .odometer
+            .then(|| scenario.realism.vehicle.imu_lever_arm_vehicle_m.map(|x| -x));
         Ok(DriveSpec {
             scenario,
-            config: self.grade.config()?,
+            config: self.grade.config(odometer_lever_arm)?,
             duration_s,
             seed,
         })
@@ -155,6 +194,8 @@ pub fn default_grid() -> Vec<Profile> {
         receiver: Receiver::Scenario,
         velocity: true,
         configured: true,
+        mode: None,
+        odometer: false,
     };
     let consumer = Profile {
         scenario: "consumer-drive",
@@ -196,6 +237,20 @@ pub fn default_grid() -> Vec<Profile> {
             p.bias_factor = Some(3.0);
             p.configured = false;
         }),
+        with(&|p| p.mode = Some(FilterMode::Joint)),
+        with(&|p| p.odometer = true),
+        with(&|p| {
+            p.odometer = true;
+            p.mode = Some(FilterMode::Joint);
+        }),
+        with(&|p| {
+            p.odometer = true;
+            p.velocity = false;
+        }),
+        with(&|p| {
+            p.odometer = true;
+            p.grade = Grade::Paper;
+        }),
     ]
 }
 
@@ -231,7 +286,7 @@ pub fn run_one(profile: &Profile, seed: u64, duration_s: Option<f64>) -> anyhow:
     // With the installation's configuration on the channels' volts, or as `ins-eval kfgins`
     // makes it without `--config` and `--mode`, on the samples in physical units.
     let mut estimator = if profile.configured {
-        ins_estimator::setup::estimator(config, config.filter().mode)
+        ins_estimator::setup::estimator(config, profile.mode.unwrap_or(config.filter().mode))
             .context("the GNSS gate probability must be in (0, 1)")?
     } else {
         KfginsConfig::default().estimator(crate::kfgins::DEFAULT_MODE)?
@@ -519,8 +574,18 @@ mod tests {
         let grid = default_grid();
         for grade in [Grade::Paper, Grade::Mems, Grade::Consumer] {
             assert!(grid.iter().any(|p| p.grade == grade));
-            grade.config().unwrap();
+            grade.config(None).unwrap();
+            // With the odometer: one channel more, counting wheel pulses, measured at the arm.
+            let odo = grade.config(Some([-1.2, -0.3, 1.3])).unwrap();
+            let plain = grade.config(None).unwrap();
+            assert_eq!(odo.channels().len(), plain.channels().len() + 1);
+            let odometer = ins_estimator::setup::odometer_config(&odo).unwrap();
+            assert_eq!(odometer.channel_index, plain.channels().len());
+            assert_eq!(odometer.lever_arm_body_m.x, -1.2);
+            assert!(ins_estimator::setup::odometer_config(&plain).is_none());
         }
+        assert!(grid.iter().any(|p| p.odometer && p.configured));
+        assert!(grid.iter().any(|p| p.mode == Some(FilterMode::Joint)));
         assert!(grid.iter().any(|p| !p.configured) && grid.iter().any(|p| p.configured));
         assert!(grid.iter().any(|p| !p.velocity) && grid.iter().any(|p| p.velocity));
         assert!(grid.iter().any(|p| p.scenario == "hard-moving"));

@@ -20,6 +20,8 @@ fn the_hard_drives_mounting_is_found() {
         receiver: Receiver::Scenario,
         velocity: true,
         configured: false,
+        mode: None,
+        odometer: false,
     };
     let spec = profile.spec(1, Some(300.0)).unwrap();
     let mounting = spec

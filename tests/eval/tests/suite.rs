@@ -18,6 +18,8 @@ fn a_tiny_suite_runs_and_tabulates() {
         receiver: Receiver::Scenario,
         velocity: true,
         configured: true,
+        mode: None,
+        odometer: false,
     };
     let profiles = [profile];
     let outcomes = suite::run(&profiles, 1..2, Some(60.0), 2, || {}).unwrap();

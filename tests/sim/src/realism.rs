@@ -63,6 +63,10 @@ pub struct ImuEffects {
     pub gyro_scale_error: [f64; 2],
     /// Turn-on accelerometer scale-factor error per channel, magnitude range, relative.
     pub accel_scale_error: [f64; 2],
+    /// Scale-factor error of a wheel-pulse channel, magnitude range, relative: the wheel's
+    /// true distance per pulse is the configured one divided by `1 + k` (tyre wear and
+    /// pressure), so its speed reads `1 + k` times the true one.
+    pub odometer_scale_error: [f64; 2],
 }
 
 impl Realism {

@@ -139,7 +139,8 @@ pub struct ChannelTruth {
     pub offset_v: f64,
     /// True rate of the offset `ḃ` in V/s (random-ramp model only, else 0).
     pub offset_rate_v_per_s: f64,
-    /// True sensitivity drift `dk` in V per SI unit (0 for other kinds).
+    /// True sensitivity drift `dk` in V per SI unit; a wheel-pulse counter's relative scale
+    /// error `k` (0 for other kinds).
     pub sensitivity_drift_v_per_si: f64,
     /// True rate of `dk` in V per SI unit per s (random-ramp model only, else 0).
     pub sensitivity_drift_rate_v_per_si_per_s: f64,
@@ -259,6 +260,8 @@ enum Model {
     },
     WheelPulse {
         metres_per_pulse: f64,
+        /// Relative scale error `k`: the count is `distance·(1 + k)/metres_per_pulse`.
+        scale_error: f64,
     },
     Unused,
 }
@@ -306,6 +309,7 @@ impl ChannelSim {
             },
             ChannelRole::WheelPulse(c) => Model::WheelPulse {
                 metres_per_pulse: c.metres_per_pulse,
+                scale_error: turn_on.1.unwrap_or(0.0),
             },
             ChannelRole::Unused => Model::Unused,
         };
@@ -373,10 +377,14 @@ impl ChannelSim {
                 };
                 (code, at_rail, channel_truth)
             }
-            Model::WheelPulse { metres_per_pulse } => {
-                let pulses = (truth.distance_m / metres_per_pulse).floor();
+            Model::WheelPulse {
+                metres_per_pulse,
+                scale_error,
+            } => {
+                let pulses = (truth.distance_m * (1.0 + scale_error) / metres_per_pulse).floor();
                 let code = wrap_count(pulses, adc.bits);
                 let channel_truth = ChannelTruth {
+                    sensitivity_drift_v_per_si: *scale_error,
                     input_si: truth.distance_m,
                     volts: pulses,
                     ..ChannelTruth::default()
@@ -460,10 +468,12 @@ impl SensorArray {
                     ChannelRole::Accelerometer(_) => {
                         (effects.accel_turn_on_bias_mps2, effects.accel_scale_error)
                     }
+                    ChannelRole::WheelPulse(_) => ([0.0; 2], effects.odometer_scale_error),
                     _ => ([0.0; 2], [0.0; 2]),
                 };
                 let k_nom = match &channel.role {
                     ChannelRole::Gyro(c) | ChannelRole::Accelerometer(c) => c.sensitivity_v_per_si,
+                    ChannelRole::WheelPulse(_) => 1.0,
                     _ => 0.0,
                 };
                 let turn_on = (signed(bias, k_nom), signed(scale, k_nom));

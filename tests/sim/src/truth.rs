@@ -33,7 +33,8 @@ pub struct TruthState {
     /// Specific force in body axes (f^b = a − g): what an ideal accelerometer triad reads, m/s².
     /// At rest and level it is about `[0, 0, −9.8]`.
     pub specific_force_body_mps2: [f64; 3],
-    /// Distance the vehicle has travelled along its track, m (drives the wheel-pulse counter).
+    /// Distance the vehicle's reference point (the rear axle's centre) has travelled along its
+    /// track, m (drives the wheel-pulse counter).
     pub distance_m: f64,
     /// Temperature of the sensors, °C.
     pub temperature_c: f64,

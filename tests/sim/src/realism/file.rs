@@ -35,6 +35,7 @@ pub(crate) struct FileImu {
     accel_turn_on_bias_mg: [f64; 2],
     gyro_scale_error_pct: [f64; 2],
     accel_scale_error_pct: [f64; 2],
+    odometer_scale_error_pct: [f64; 2],
 }
 
 /// `[gnss]` of a scenario file.
@@ -95,6 +96,7 @@ pub(crate) fn from_file(
             accel_turn_on_bias_mps2: imu.accel_turn_on_bias_mg.map(|x| x * MG_MPS2),
             gyro_scale_error: imu.gyro_scale_error_pct.map(|x| x * 0.01),
             accel_scale_error: imu.accel_scale_error_pct.map(|x| x * 0.01),
+            odometer_scale_error: imu.odometer_scale_error_pct.map(|x| x * 0.01),
         },
         gnss: GnssProfile {
             white_sigma_m: gnss.white_sigma_m,

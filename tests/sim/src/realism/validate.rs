@@ -82,6 +82,12 @@ impl Realism {
             0.0,
             50.0,
         )?;
+        range(
+            "imu.odometer_scale_error_pct",
+            i.odometer_scale_error.map(|x| x * 100.0),
+            0.0,
+            50.0,
+        )?;
         let g = &self.gnss;
         if let Some(s) = g.white_sigma_m {
             for x in s {

@@ -43,6 +43,7 @@ pub fn hard_realism() -> Realism {
             accel_turn_on_bias_mps2: [5.0 * MG, 50.0 * MG],
             gyro_scale_error: [0.002, 0.014],
             accel_scale_error: [0.002, 0.014],
+            odometer_scale_error: [0.005, 0.03],
         },
         gnss: GnssProfile {
             multipath_per_hour: 20.0,
