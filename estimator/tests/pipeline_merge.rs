@@ -177,3 +177,36 @@ fn a_fix_far_ahead_of_the_samples_is_refused() {
     assert!(pipeline.push_fix(&fix).is_err());
     assert_eq!(pipeline.counters().fixes_ahead, 1);
 }
+
+/// A wheel-pulse channel through the real path (the simulator's bytes, acquisition's ingest,
+/// the pipeline): its codes become speeds the navigator fuses, and the count's wraps at the
+/// 16-bit ADC's range (every 328 m at 5 mm a pulse) are no jumps.
+#[test]
+fn wheel_pulse_codes_reach_the_navigator_across_the_counters_wraps() {
+    let dir = TempDir::new("merge-odometer");
+    let plain = fixed_config("mems-imu6-200hz.toml", &dir.0);
+    let text = std::fs::read_to_string(&plain).unwrap();
+    let text = text.replacen("channels = 7", "channels = 8", 1)
+        + "\n[[channel]]\nindex = 7\nkind = \"wheel-pulse\"\nmetres_per_pulse = 0.005\n";
+    let path = dir.0.join("odometer.toml");
+    std::fs::write(&path, text).unwrap();
+    let inputs = drive(&path, 90.0);
+    let (solutions, pipeline) = library_solutions(&path, &inputs);
+    assert!(!solutions.is_empty());
+    let estimator = pipeline.estimator();
+    assert_eq!(estimator.odometer_channel(), Some(7));
+    let odometer = estimator.odometer_counters().unwrap();
+    let navigator = pipeline.navigator_counters();
+    // Two a second once aligned and moving; the urban drive covers more than 328 m.
+    assert!(odometer.speeds > 100 && odometer.jumps == 0, "{odometer:?}");
+    assert!(navigator.odometer_updates > 50, "{navigator:?}");
+    assert_eq!(navigator.odometer_dropped, 0, "{navigator:?}");
+    let travelled_m = solutions
+        .windows(2)
+        .map(|w| {
+            let d = |s: &NavSolution| nalgebra::Vector3::from(s.vel_ned_mps).norm();
+            d(&w[0]) * 1e-6 * (w[1].board_time_us - w[0].board_time_us) as f64
+        })
+        .sum::<f64>();
+    assert!(travelled_m > 400.0, "{travelled_m} m");
+}
