@@ -62,8 +62,6 @@ const MAX_PLAUSIBLE_POSITION_VAR_M2: f64 = 1e12;
 pub const ROLL_LEVEL_INTERVAL_S: f64 = 5.0;
 /// Capacity of the queue of fixes waiting for their time.
 const GNSS_QUEUE: usize = 64;
-/// Odometer speeds queued at most: a horizon of 10 s at two a second, with room.
-const ODOMETER_QUEUE: usize = 32;
 /// Highest IMU rate the delay queue is sized for, Hz; beyond it the horizon shrinks (counted).
 const MAX_IMU_RATE_HZ: f64 = 2_000.0;
 
@@ -226,7 +224,11 @@ impl Navigator {
             saved: None,
             imu_queue: VecDeque::with_capacity(capacity),
             gnss_queue: VecDeque::with_capacity(GNSS_QUEUE),
-            odometer_queue: VecDeque::with_capacity(ODOMETER_QUEUE),
+            // As many speeds as the horizon holds windows, and room (a window below a
+            // hundredth of the horizon has its oldest speeds dropped, counted).
+            odometer_queue: VecDeque::with_capacity(config.odometer.map_or(0, |o| {
+                ((config.fixed_delay_horizon_s / o.window_s).ceil() as usize).min(100) + 4
+            })),
             newest_time_s: None,
             filter_time_s: None,
             last_rates: None,
@@ -370,7 +372,7 @@ impl Navigator {
             self.counters.odometer_dropped += 1;
             return;
         }
-        if self.odometer_queue.len() == ODOMETER_QUEUE {
+        if self.odometer_queue.len() == self.odometer_queue.capacity() {
             self.odometer_queue.pop_front();
             self.counters.odometer_dropped += 1;
         }

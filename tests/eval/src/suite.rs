@@ -118,6 +118,21 @@ pub struct Profile {
 }
 
 impl Profile {
+    /// The grid's centre: the hard drive from rest with the six-axis MEMS IMU, the scenario's
+    /// receiver with velocity, the installation's configuration and mode, no odometer.
+    pub fn hard_rest_mems6() -> Self {
+        Self {
+            scenario: "hard-rest",
+            grade: Grade::Mems,
+            bias_factor: None,
+            receiver: Receiver::Scenario,
+            velocity: true,
+            configured: true,
+            mode: None,
+            odometer: false,
+        }
+    }
+
     /// A short name for the table.
     pub fn name(&self) -> String {
         let bias = self
@@ -187,16 +202,7 @@ impl Profile {
 /// The default grid: variations one at a time around the hard drive with the six-axis MEMS
 /// IMU, the consumer IMU on issue 12's drive, and the paper's sensor set.
 pub fn default_grid() -> Vec<Profile> {
-    let base = Profile {
-        scenario: "hard-rest",
-        grade: Grade::Mems,
-        bias_factor: None,
-        receiver: Receiver::Scenario,
-        velocity: true,
-        configured: true,
-        mode: None,
-        odometer: false,
-    };
+    let base = Profile::hard_rest_mems6();
     let consumer = Profile {
         scenario: "consumer-drive",
         grade: Grade::Consumer,

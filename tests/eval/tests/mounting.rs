@@ -8,20 +8,14 @@
 use ins_eval::drive::simulate;
 use ins_eval::kfgins::{self, KfginsConfig};
 use ins_eval::metrics::replay_physical;
-use ins_eval::suite::{Grade, Profile, Receiver};
+use ins_eval::suite::Profile;
 use nalgebra::{Matrix3, Vector3};
 
 #[test]
 fn the_hard_drives_mounting_is_found() {
     let profile = Profile {
-        scenario: "hard-rest",
-        grade: Grade::Mems,
-        bias_factor: None,
-        receiver: Receiver::Scenario,
-        velocity: true,
         configured: false,
-        mode: None,
-        odometer: false,
+        ..Profile::hard_rest_mems6()
     };
     let spec = profile.spec(1, Some(300.0)).unwrap();
     let mounting = spec

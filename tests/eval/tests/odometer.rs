@@ -7,20 +7,14 @@
 
 use ins_eval::drive::simulate;
 use ins_eval::metrics::{self, summarise};
-use ins_eval::suite::{Grade, Profile, Receiver};
+use ins_eval::suite::Profile;
 
 /// The drive's largest error in its outage and the odometer's scale error found and true
 /// at the end.
 fn run(odometer: bool) -> (f64, Option<(f64, f64)>) {
     let profile = Profile {
-        scenario: "hard-rest",
-        grade: Grade::Mems,
-        bias_factor: None,
-        receiver: Receiver::Scenario,
-        velocity: true,
-        configured: true,
-        mode: None,
         odometer,
+        ..Profile::hard_rest_mems6()
     };
     let spec = profile.spec(1, Some(200.0)).unwrap();
     let drive = simulate(&spec).unwrap();

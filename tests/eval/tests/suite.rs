@@ -6,21 +6,12 @@
 use std::process::Command;
 
 use ins_config::Config;
-use ins_eval::suite::{self, Grade, Profile, Receiver};
+use ins_eval::suite::{self, Profile};
 use ins_sim::scenario::Scenario;
 
 #[test]
 fn a_tiny_suite_runs_and_tabulates() {
-    let profile = Profile {
-        scenario: "hard-rest",
-        grade: Grade::Mems,
-        bias_factor: None,
-        receiver: Receiver::Scenario,
-        velocity: true,
-        configured: true,
-        mode: None,
-        odometer: false,
-    };
+    let profile = Profile::hard_rest_mems6();
     let profiles = [profile];
     let outcomes = suite::run(&profiles, 1..2, Some(60.0), 2, || {}).unwrap();
     assert_eq!(outcomes.len(), 1);
