@@ -1,6 +1,6 @@
-//! The secondary filter's error-state Kalman filter: 24 error states over position, velocity,
-//! attitude, the IMU's residual errors, the odometer's scale factor and the IMU's mounting
-//! error, with the covariance propagated from a transition matrix accumulated over several IMU
+//! The secondary filter's error-state Kalman filter: 27 error states over position, velocity,
+//! attitude, the IMU's residual errors, the odometer's scale factor, the IMU's mounting error
+//! and the GNSS receiver's correlated position error, with the covariance propagated from a transition matrix accumulated over several IMU
 //! samples.
 //!
 //! Error states (`x̂ − x` for the navigation states, `x − x̂` owed to the sensors), in this
@@ -18,6 +18,8 @@
 //! | 21 | odometer scale-factor error still owed (`s_measured = (1 + k)·s_true`) | 1 |
 //! | 22..24 | mounting error still owed: pitch, yaw of the vehicle frame against the body frame (`C_v^b = (I − [δμ×])·Ĉ_v^b`, `δμ = (0, δμ_pitch, δμ_yaw)`) | rad |
 //!
+//! | 24..27 | GNSS position bias still owed, NED: the receiver's correlated error (`r̃ = r + b + w`) | m |
+//!
 //! The mounting's roll is not a state: nothing in the vehicle frame observes it (the
 //! constraint and the odometer see the forward axis, and a roll about it changes neither).
 //!
@@ -32,6 +34,9 @@
 //!   random walk when its correlation time is infinite;
 //! - the mounting error a random constant (`δμ̇ = 0`): no navigation state depends on it, only
 //!   the measurements in the vehicle frame (the land-vehicle constraint, the odometer) see it;
+//! - the GNSS position bias a first-order Gauss–Markov process per axis (the correlation time
+//!   of `filter.gnss_position_correlation_time_s`, the steady sigma the correlated part of the
+//!   receiver's), or frozen at zero for a receiver taken as white;
 //! - the odometer's scale factor a random walk of [`ODOMETER_SCALE_WALK_PER_SQRT_S`] (tyre
 //!   pressure and wear change it slowly), seen only by the odometer.
 //!
@@ -55,7 +60,7 @@ mod sensor_errors;
 pub use sensor_errors::{ErrorDrift, ImuNoise, SensorErrors};
 
 /// Number of error states.
-pub const N: usize = 24;
+pub const N: usize = 27;
 /// Navigation error states (position, velocity, attitude).
 const NAV: usize = 9;
 /// Sensor error states.
@@ -80,6 +85,8 @@ pub const ODOMETER_SCALE: usize = 21;
 /// to the estimated vehicle-from-body rotation, `C_v^b = (I − [δμ×])·Ĉ_v^b` (two states; its
 /// roll is unobservable and not estimated).
 pub const MOUNT: usize = 22;
+/// Index of the GNSS position bias block (north, east, down).
+pub const GNSS_BIAS: usize = 24;
 /// The odometer scale factor's random walk, 1/√s: 0.06 % after an hour, what a tyre's
 /// warming changes its rolling radius by.
 pub const ODOMETER_SCALE_WALK_PER_SQRT_S: f64 = 1e-5;
@@ -120,6 +127,10 @@ pub struct ErrorStateFilter {
     noise: ImuNoise,
     sensor: SensorErrors,
     frozen: [bool; N],
+    /// The GNSS position bias's correlation time, s (0: no bias states), and steady sigma
+    /// per axis, m.
+    gnss_bias_time_constant_s: f64,
+    gnss_bias_sigma_m: Vector3<f64>,
     /// Covariance elements repaired (negative or non-finite variances, asymmetry beyond
     /// rounding).
     pub covariance_repairs: u64,
@@ -156,8 +167,11 @@ impl ErrorStateFilter {
             noise,
             sensor,
             frozen: [false; N],
+            gnss_bias_time_constant_s: 0.0,
+            gnss_bias_sigma_m: Vector3::zeros(),
             covariance_repairs: 0,
         };
+        filter.frozen[GNSS_BIAS..GNSS_BIAS + 3].fill(true);
         filter.freeze_fixed_states();
         filter.symmetrise();
         filter
@@ -176,6 +190,31 @@ impl ErrorStateFilter {
         self.accumulated_s = 0.0;
         self.freeze_fixed_states();
         self.symmetrise();
+    }
+
+    /// Models the receiver's correlated position error as a Gauss–Markov bias of correlation
+    /// time `time_constant_s` and steady sigma `sigma_m` per axis (NED); a time constant that
+    /// is not positive and finite freezes the bias at zero (a white receiver). Call again with
+    /// a new sigma when the receiver reports one: the driving noise follows it.
+    pub fn set_gnss_bias_model(&mut self, time_constant_s: f64, sigma_m: Vector3<f64>) {
+        let active = time_constant_s.is_finite()
+            && time_constant_s > 0.0
+            && sigma_m.iter().all(|s| s.is_finite() && *s >= 0.0);
+        let states = GNSS_BIAS..GNSS_BIAS + 3;
+        if active {
+            self.gnss_bias_time_constant_s = time_constant_s;
+            self.gnss_bias_sigma_m = sigma_m;
+            self.frozen[states].fill(false);
+        } else {
+            self.gnss_bias_time_constant_s = 0.0;
+            self.frozen[states].fill(true);
+            self.freeze_fixed_states();
+        }
+    }
+
+    /// Whether the GNSS position bias is estimated.
+    pub fn gnss_bias_active(&self) -> bool {
+        self.gnss_bias_time_constant_s > 0.0
     }
 
     /// The sensor errors fed back so far.
@@ -261,6 +300,16 @@ impl ErrorStateFilter {
         if !self.frozen[ODOMETER_SCALE] {
             self.q_diag[ODOMETER_SCALE] += ODOMETER_SCALE_WALK_PER_SQRT_S.powi(2) * dt;
         }
+        if self.gnss_bias_time_constant_s > 0.0 {
+            let tau = self.gnss_bias_time_constant_s;
+            for k in 0..3 {
+                let i = GNSS_BIAS + k;
+                if !self.frozen[i] {
+                    self.a[(i, i)] -= dt / tau;
+                    self.q_diag[i] += 2.0 * self.gnss_bias_sigma_m[k].powi(2) / tau * dt;
+                }
+            }
+        }
         self.accumulated_s += dt;
     }
 
@@ -277,13 +326,19 @@ impl ErrorStateFilter {
         //   P'ns = (Φnn·Pns + Φns·Pss)·Φss,   P'ss = Φss·Pss·Φss.
         // Φ = e^A ≈ I + A + A²/2 with A = ∫F dt: F changes little over the interval, and the
         // third-order term is below 1e-6 of the first at 20 ms.
-        let phi = self.transition();
+        // Φ's blocks from A's: with A = [[Ann, Ans], [0, D]] (D diagonal),
+        //   Φnn = I + Ann + Ann²/2,   Φns = Ans + (Ann·Ans + Ans·D)/2,   Φss = 1 + D + D²/2,
+        // a tenth of the multiplications of the dense A² (19 683 for 27 states).
+        let a_nn = self.a.fixed_view::<NAV, NAV>(0, 0);
+        let a_ns = self.a.fixed_view::<NAV, SENSOR>(0, NAV);
+        let d = self.a.fixed_view::<SENSOR, SENSOR>(NAV, NAV).diagonal();
+        let phi_nn = SMatrix::<f64, NAV, NAV>::identity() + a_nn + a_nn * a_nn * 0.5;
+        let a_ns_d = SMatrix::<f64, NAV, SENSOR>::from_fn(|i, j| a_ns[(i, j)] * d[j]);
+        let phi_ns = a_ns + (a_nn * a_ns + a_ns_d) * 0.5;
+        let phi_ss = d.map(|x| 1.0 + x + 0.5 * x * x);
         for i in 0..N {
             self.p[(i, i)] += 0.5 * self.q_diag[i];
         }
-        let phi_nn = phi.fixed_view::<NAV, NAV>(0, 0);
-        let phi_ns = phi.fixed_view::<NAV, SENSOR>(0, NAV);
-        let phi_ss = phi.fixed_view::<SENSOR, SENSOR>(NAV, NAV).diagonal();
         let p_nn = self.p.fixed_view::<NAV, NAV>(0, 0);
         let p_ns = self.p.fixed_view::<NAV, SENSOR>(0, NAV);
         let p_ss = self.p.fixed_view::<SENSOR, SENSOR>(NAV, NAV);
@@ -312,7 +367,9 @@ impl ErrorStateFilter {
         self.condition(false)
     }
 
-    /// The transition over the pending interval, `Φ = e^A ≈ I + A + A²/2`, `A = ∫F dt`.
+    /// The transition over the pending interval, `Φ = e^A ≈ I + A + A²/2`, `A = ∫F dt`, dense:
+    /// what [`ErrorStateFilter::flush`] computes by blocks.
+    #[cfg(test)]
     fn transition(&self) -> Covariance {
         Covariance::identity() + self.a + self.a * self.a * 0.5
     }
@@ -372,6 +429,7 @@ impl ErrorStateFilter {
         self.sensor.odometer_scale += dx[ODOMETER_SCALE];
         self.sensor.mounting_rad.y += dx[MOUNT];
         self.sensor.mounting_rad.z += dx[MOUNT + 1];
+        self.sensor.gnss_position_bias_ned_m += dx.fixed_rows::<3>(GNSS_BIAS);
     }
 
     /// Whether the covariance and sensor errors are all finite.

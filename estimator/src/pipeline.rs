@@ -564,6 +564,7 @@ fn sum_counters(a: &NavigatorCounters, b: &NavigatorCounters) -> NavigatorCounte
         zero_velocity_updates: a.zero_velocity_updates + b.zero_velocity_updates,
         zero_velocity_rejected: a.zero_velocity_rejected + b.zero_velocity_rejected,
         zero_rate_updates: a.zero_rate_updates + b.zero_rate_updates,
+        gnss_noise_adaptations: a.gnss_noise_adaptations + b.gnss_noise_adaptations,
         odometer_updates: a.odometer_updates + b.odometer_updates,
         odometer_rejected: a.odometer_rejected + b.odometer_rejected,
         odometer_dropped: a.odometer_dropped + b.odometer_dropped,

@@ -42,6 +42,7 @@ pub fn navigator_config(config: &Config) -> NavigatorConfig {
     nav.gnss_position_sigma_m = filter.gnss_position_sigma_m;
     nav.gnss_velocity_sigma_mps = filter.gnss_velocity_sigma_mps;
     nav.gnss_position_correlation_s = filter.gnss_position_correlation_time_s;
+    nav.gnss_position_white_fraction = filter.gnss_position_white_fraction;
     nav.fixed_delay_horizon_s = filter.fixed_delay_horizon_s;
     nav.vehicle_constraint = filter.vehicle_constraint;
     nav.constraint_lateral_sigma_mps = filter.constraint_lateral_velocity_sigma_mps;

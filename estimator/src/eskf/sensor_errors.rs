@@ -94,6 +94,9 @@ pub struct SensorErrors {
     /// The odometer's scale-factor error: the wheel pulses' speed is `(1 + k)` times the
     /// true one (0 without an odometer).
     pub odometer_scale: f64,
+    /// The GNSS receiver's correlated position error now, NED, m: a fix is the antenna's
+    /// position plus this (zero for a receiver taken as white).
+    pub gnss_position_bias_ned_m: Vector3<f64>,
 }
 
 impl SensorErrors {
@@ -127,6 +130,7 @@ impl SensorErrors {
             self.gyro_scale,
             self.accel_scale,
             self.mounting_rad,
+            self.gnss_position_bias_ned_m,
         ]
         .iter()
         .all(|v| v.iter().all(|x| x.is_finite()))

@@ -9,7 +9,9 @@ use super::{
     wrap_pi,
 };
 use crate::earth;
-use crate::eskf::{self, ATT, GYRO_BIAS, MOUNT, N, ODOMETER_SCALE, POS, UpdateOutcome, VEL};
+use crate::eskf::{
+    self, ATT, GNSS_BIAS, GYRO_BIAS, MOUNT, N, ODOMETER_SCALE, POS, UpdateOutcome, VEL,
+};
 use crate::odometer::OdometerSample;
 use crate::standstill::GroundVelocity;
 use crate::strapdown::NavState;
@@ -17,6 +19,59 @@ use crate::strapdown::NavState;
 /// Below this estimated forward speed the vehicle is reversing and the odometer's (unsigned)
 /// speed is taken as backwards, m/s.
 const REVERSING_MPS: f64 = 0.3;
+
+/// Smoothing of the receiver-noise monitor: weight of each new fix (about 20 fixes).
+const WHITE_NIS_WEIGHT: f64 = 0.05;
+/// Mean position NIS per degree of freedom beyond which the receiver is taken as whiter than
+/// modelled, and below which as more correlated.
+const WHITE_NIS_LIMITS: (f64, f64) = (0.5, 1.5);
+/// Factor by which the white fraction changes each time.
+const WHITE_FRACTION_STEP: f64 = 1.2;
+/// Least white fraction learnt.
+const MIN_WHITE_FRACTION: f64 = 0.3;
+
+/// How much of a fix's sigma is white, learnt from the innovations: it starts at the
+/// configuration's `gnss_position_white_fraction`, grows (towards 1, a white receiver) while
+/// the position innovations stay larger than the white part allows, and shrinks (to
+/// [`MIN_WHITE_FRACTION`]) while they stay smaller: fixes that agree with each other better
+/// than their sigma says share an error (modelled as white, the innovations of a receiver
+/// whose error is a fraction `f` white have a NIS per degree of freedom near `f²`). A white
+/// receiver under a fixed bias model had one fix in fifteen rejected (the consumer drive: 28
+/// resets); learnt, the model follows the receiver.
+#[derive(Debug, Clone, Copy)]
+pub(super) struct WhiteFraction {
+    pub(super) fraction: f64,
+    mean_nis: f64,
+}
+
+impl WhiteFraction {
+    pub(super) fn new(configured: f64) -> Self {
+        Self {
+            fraction: configured.clamp(0.0, 1.0),
+            mean_nis: 1.0,
+        }
+    }
+
+    /// One fix's NIS per degree of freedom (clipped, so one jump does not count as many);
+    /// true when the fraction grew.
+    fn push(&mut self, nis_per_dof: f64) -> bool {
+        self.mean_nis += WHITE_NIS_WEIGHT * (nis_per_dof.min(4.0) - self.mean_nis);
+        let (low, high) = WHITE_NIS_LIMITS;
+        let fraction = if self.mean_nis > high {
+            (self.fraction * WHITE_FRACTION_STEP).min(1.0)
+        } else if self.mean_nis < low {
+            (self.fraction / WHITE_FRACTION_STEP).max(MIN_WHITE_FRACTION)
+        } else {
+            self.fraction
+        };
+        if fraction == self.fraction {
+            return false;
+        }
+        self.fraction = fraction;
+        self.mean_nis = 1.0;
+        true
+    }
+}
 
 /// Most fixes the line for the standstill detector's GNSS speed runs through.
 const STANDSTILL_TRACK_FIXES: usize = 6;
@@ -101,13 +156,16 @@ impl Navigator {
         let lever_ned = c * self.config.lever_arm_body_m;
         let rm_h = earth::meridian_radius_m(nav.lat_rad) + nav.height_m;
         let rn_h = earth::transverse_radius_m(nav.lat_rad) + nav.height_m;
-        // Estimated antenna position at the fix's instant minus the measured one, NED, m.
+        // Estimated antenna position at the fix's instant, with the receiver's bias, minus the
+        // measured one, NED, m: `z = r̂ + C·l − v̂·Δt + b̂ − r̃`, `H_r = I`, `H_φ = [(C·l)×]`,
+        // `H_b = −I` (the bias owed, `δb = b − b̂`).
         let z = Vector3::new(
             (nav.lat_rad - position.lat_rad) * rm_h,
             wrap_pi(nav.lon_rad - position.lon_rad) * rn_h * nav.lat_rad.cos(),
             -(nav.height_m - position.height_m),
         ) + lever_ned
-            - nav.vel_ned_mps * lead_s;
+            - nav.vel_ned_mps * lead_s
+            + self.filter.sensor_errors().gnss_position_bias_ned_m;
         let mut h = SMatrix::<f64, 3, N>::zeros();
         h.fixed_view_mut::<3, 3>(0, POS).fill_with_identity();
         h.fixed_view_mut::<3, 3>(0, ATT)
@@ -115,21 +173,35 @@ impl Navigator {
         let sigma = position
             .sigma_ned_m
             .unwrap_or_else(|| Vector3::repeat(self.config.gnss_position_sigma_m));
-        let tau = self.config.gnss_position_correlation_s;
-        let since = self
+        let since_fix_s = self
             .last_position_fix_s
             .replace(fix_time_s)
             .map_or(f64::INFINITY, |t| fix_time_s - t);
-        let inflation = if tau > 0.0 && since > 0.0 {
-            let rho = (-since / tau).exp();
-            (1.0 + rho) / (1.0 - rho)
+        // With the bias estimated, the fix's own noise is its white part; the correlated part
+        // drives the bias (its steady sigma follows what the receiver says).
+        let white = if self.filter.gnss_bias_active() {
+            h.fixed_view_mut::<3, 3>(0, GNSS_BIAS)
+                .copy_from(&-Matrix3::identity());
+            let (white, correlated) = self.split_gnss_sigma(&sigma);
+            self.filter
+                .set_gnss_bias_model(self.config.gnss_position_correlation_s, correlated);
+            white
         } else {
-            1.0
+            sigma
         };
-        let r = SMatrix::<f64, 3, 3>::from_diagonal(&(sigma.component_mul(&sigma) * inflation));
+        let r = SMatrix::<f64, 3, 3>::from_diagonal(&white.component_mul(&white));
         let mut nav_mut = nav;
         let outcome = self.filter.update(&mut nav_mut, &z, &h, &r, self.gate_3);
-        let innovation = (fix_time_s, z, sigma.x.max(sigma.y) * inflation.sqrt());
+        let innovation = (fix_time_s, z, sigma.x.max(sigma.y));
+        if let UpdateOutcome::Accepted { test_ratio } | UpdateOutcome::Rejected { test_ratio } =
+            outcome
+        {
+            if self.filter.gnss_bias_active()
+                && self.white_fraction.push(test_ratio * self.gate_3 / 3.0)
+            {
+                self.counters.gnss_noise_adaptations += 1;
+            }
+        }
         match outcome {
             UpdateOutcome::Accepted { test_ratio } => {
                 self.last_test_ratios.0 = test_ratio;
@@ -149,7 +221,7 @@ impl Navigator {
                 self.last_test_ratios.0 = test_ratio;
                 self.counters.gnss_position_rejected += 1;
                 // A streak of rejections ends with an outage: the next begins afresh.
-                if since >= recovery::OUTAGE_S {
+                if since_fix_s >= recovery::OUTAGE_S {
                     self.gnss_rejected_since_s = Some(fix_time_s);
                 } else {
                     self.gnss_rejected_since_s.get_or_insert(fix_time_s);

@@ -6,8 +6,8 @@ use nalgebra::{SVector, UnitQuaternion, Vector3};
 use super::{GnssPosition, GnssSample, MotionFix, Navigator, Phase, set_uncorrelated, wrap_pi};
 use crate::earth;
 use crate::eskf::{
-    ACCEL_BIAS, ACCEL_SCALE, ATT, Covariance, GYRO_BIAS, GYRO_SCALE, MOUNT, N, ODOMETER_SCALE, POS,
-    VEL,
+    ACCEL_BIAS, ACCEL_SCALE, ATT, Covariance, GNSS_BIAS, GYRO_BIAS, GYRO_SCALE, MOUNT, N,
+    ODOMETER_SCALE, POS, VEL,
 };
 use crate::standstill::GroundVelocity;
 use crate::strapdown::{NavState, Strapdown};
@@ -109,6 +109,15 @@ impl Navigator {
         }
         if let Some(odometer) = &cfg.odometer {
             diag[ODOMETER_SCALE] = odometer.scale_sigma.powi(2);
+        }
+        // The receiver's bias as large as the correlated part of what it last said.
+        let receiver_sigma = self
+            .position
+            .and_then(|p| p.sigma_ned_m)
+            .unwrap_or_else(|| Vector3::repeat(cfg.gnss_position_sigma_m));
+        let (_, bias) = self.split_gnss_sigma(&receiver_sigma);
+        for k in 0..3 {
+            diag[GNSS_BIAS + k] = bias[k].powi(2);
         }
         Covariance::from_diagonal(&diag)
     }

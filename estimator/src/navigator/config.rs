@@ -31,6 +31,9 @@ pub struct NavigatorConfig {
     /// `(1 + ρ)/(1 − ρ)`, `ρ = e^(−Δt/τ)`, so that the average over a window of fixes has the
     /// variance it really has.
     pub gnss_position_correlation_s: f64,
+    /// With a correlation time: the part of a fix's sigma that is white noise, the rest being
+    /// the correlated bias the filter estimates (`σ_w = f·σ`, `σ_b = √(1 − f²)·σ`).
+    pub gnss_position_white_fraction: f64,
     /// How long the filter runs behind the newest sample, s.
     pub fixed_delay_horizon_s: f64,
     /// GNSS fixes rejected for longer than this while they keep coming reset the position
@@ -116,6 +119,7 @@ impl NavigatorConfig {
             gnss_position_sigma_m: 2.0,
             gnss_velocity_sigma_mps: 0.1,
             gnss_position_correlation_s: 0.0,
+            gnss_position_white_fraction: 0.3,
             fixed_delay_horizon_s: 0.0,
             gnss_reject_reset_s: 5.0,
             gnss_timeout_s: 2.0,

@@ -134,6 +134,9 @@ pub struct NavigatorCounters {
     pub zero_velocity_rejected: u64,
     /// Zero-rate updates fused.
     pub zero_rate_updates: u64,
+    /// Times the receiver's errors were found whiter than configured
+    /// (`gnss_position_white_fraction` raised).
+    pub gnss_noise_adaptations: u64,
     /// Odometer updates fused.
     pub odometer_updates: u64,
     /// Odometer updates rejected by the gate (slip, a wrong scale).

@@ -416,6 +416,11 @@ impl Navigator {
             set_uncorrelated(&mut p, i, widened);
         }
         self.filter.set_covariance(p);
+        // The fix is taken as the truth: whatever bias of the receiver's was estimated is in
+        // the position now (its uncertainty was widened above).
+        let mut sensor = *self.filter.sensor_errors();
+        sensor.gnss_position_bias_ned_m = Vector3::zeros();
+        self.filter.set_sensor_errors(sensor);
         self.apply(nav);
         self.nav_time_s = self.filter_time_s.unwrap_or(time_s);
         self.gnss_rejected_since_s = None;

@@ -68,6 +68,10 @@ pub struct FilterConfig {
     /// each fix independent). Real receivers' errors wander over a minute or more; with a
     /// correlation time the filter no longer claims a position better than a fix.
     pub gnss_position_correlation_time_s: f64,
+    /// With a correlation time, the part of a fix's sigma that is white noise (the rest is the
+    /// receiver's slowly wandering bias, which the filter estimates as three states);
+    /// default 0.3.
+    pub gnss_position_white_fraction: f64,
     /// How far back in s a late GNSS fix is still fused at its time of validity, 0 to 10;
     /// default 1. Must cover `gnss.latency_s`.
     pub fixed_delay_horizon_s: f64,
@@ -135,6 +139,7 @@ impl Default for FilterConfig {
             gnss_position_sigma_m: 5.0,
             gnss_velocity_sigma_mps: 0.3,
             gnss_position_correlation_time_s: 0.0,
+            gnss_position_white_fraction: 0.5,
             fixed_delay_horizon_s: 1.0,
             vehicle_constraint: true,
             constraint_lateral_velocity_sigma_mps: 0.2,
@@ -170,7 +175,7 @@ impl FilterConfig {
         report: &mut Report,
     ) {
         use Allowed::{AtLeastBelow, Between, PositiveUpTo};
-        let checks: [(&str, f64, Allowed); 23] = [
+        let checks: [(&str, f64, Allowed); 24] = [
             (
                 "gnss_gate_probability",
                 self.gnss_gate_probability,
@@ -190,6 +195,11 @@ impl FilterConfig {
                 "gnss_position_correlation_time_s",
                 self.gnss_position_correlation_time_s,
                 Between(0.0, 3600.0),
+            ),
+            (
+                "gnss_position_white_fraction",
+                self.gnss_position_white_fraction,
+                Between(0.05, 1.0),
             ),
             (
                 "fixed_delay_horizon_s",

@@ -37,9 +37,12 @@ fn the_cascade_navigates_the_reduced_set_where_the_joint_filter_diverges() {
         assert!(s.horizontal_rms_aided_m < 15.0, "{context}");
         assert!(mean(&s.outage_max_m) < 200.0, "{context}");
         assert!(s.heading_rms_rad.to_degrees() < 6.0, "{context}");
-        // The joint filter's recoveries bound its outages, but with GNSS it stays far off.
+        // The joint filter's recoveries bound its outages, but with GNSS it stays further off
+        // (1.8 to 2.1 times on these seeds) and claims far better than it is (position NEES
+        // 6 to 110 times the cascade's).
         assert!(
-            joint.summary.horizontal_rms_aided_m > 2.0 * s.horizontal_rms_aided_m,
+            joint.summary.horizontal_rms_aided_m > 1.5 * s.horizontal_rms_aided_m
+                && joint.summary.nees_mean[0] > 4.0 * s.nees_mean[0],
             "seed {seed}: joint {:?} against {context}",
             joint.summary
         );

@@ -221,6 +221,10 @@ impl KfginsConfig {
         nav.gnss_gate_probability = self.gnss_gate_probability;
         // Files carry exact times of validity and are read in time order: no horizon needed.
         nav.fixed_delay_horizon_s = 0.0;
+        // The receiver taken as white, as KF-GINS takes it. Learning a correlated part from the
+        // innovations (a minute's correlation, starting white) was measured: NEES 50 -> 16 on
+        // the hard drives, but the worst KF-GINS file's largest error 139 -> 153 m
+        // (docs/decisions.md).
         nav
     }
 }
