@@ -250,6 +250,10 @@ impl ErrorStateFilter {
 
         let mut f_vr = Matrix3::zeros();
         f_vr[(2, 2)] = 2.0 * gravity / (rm_h * rn_h).sqrt();
+        // The reduced set's synthesised axes depend on the estimated velocity too
+        // (`δf^b = P·[(ω_ib + ω_ie)×]·C_n^b·δv`, `P` those axes): that term in `F` was measured
+        // and not kept (the paper's set on the hard drive: aided RMS worst 3.2 -> 4.4 m, the
+        // urban outages within ±4 %; docs/decisions.md).
         let f_vv = -skew(&(2.0 * w_ie + w_en));
         let f_vphi =
             c * Matrix3::from_diagonal(&step.measured_accel_axes) * c.transpose() * skew(&f_ned);

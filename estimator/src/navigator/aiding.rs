@@ -53,7 +53,7 @@ impl WhiteFraction {
     }
 
     /// One fix's NIS per degree of freedom (clipped, so one jump does not count as many);
-    /// true when the fraction grew.
+    /// true when the fraction changed.
     fn push(&mut self, nis_per_dof: f64) -> bool {
         self.mean_nis += WHITE_NIS_WEIGHT * (nis_per_dof.min(4.0) - self.mean_nis);
         let (low, high) = WHITE_NIS_LIMITS;
@@ -500,4 +500,26 @@ pub(super) struct VehicleVelocity {
     h_att: Matrix3<f64>,
     /// With respect to the mounting error.
     h_mount: Matrix3<f64>,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_white_fraction_follows_the_innovations_within_its_bounds() {
+        let mut white = WhiteFraction::new(0.5);
+        // Innovations twice what the model allows: whiter, up to 1.
+        let grew = (0..200).filter(|_| white.push(2.0)).count();
+        assert_eq!(white.fraction, 1.0);
+        assert_eq!(grew, 4, "0.5 · 1.2⁴ > 1");
+        // Consistent innovations change nothing; one wild fix counts as 4, not 1000.
+        assert!((0..200).all(|_| !white.push(1.0)));
+        assert!(!white.push(1000.0));
+        // Fixes that agree far better than their sigma: more correlated, down to the floor.
+        for _ in 0..2000 {
+            white.push(0.05);
+        }
+        assert_eq!(white.fraction, MIN_WHITE_FRACTION);
+    }
 }

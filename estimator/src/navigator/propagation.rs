@@ -86,7 +86,10 @@ impl Navigator {
     }
 
     /// Corrected increments of a sample, with the reduced set's missing axes synthesised from
-    /// the land-vehicle constraint: `f^b ≈ ω × v^b − C_n^b·g^n` across the vehicle.
+    /// the land-vehicle constraint: no lateral or vertical velocity change in the body frame,
+    /// `v̇^b = f^b − (ω_ib + ω_ie) × v^b + g^b = 0` across the vehicle, so
+    /// `f^b = (ω_ib + ω_ie) × v^b − C_n^b·g^n` there (from `v̇^n = C·f − (2ω_ie + ω_en) × v + g`
+    /// and `Ċ_n^b = −[ω_nb×]·C_n^b`).
     pub(super) fn corrected(&self, sample: &Prepared) -> (Vector3<f64>, Vector3<f64>) {
         let (dtheta, mut dvel) = self.filter.sensor_errors().correct_increments(
             sample.dtheta_rad,
@@ -98,7 +101,8 @@ impl Navigator {
             let body_from_nav = nav.q_nav_from_body.inverse();
             let v_body = body_from_nav * nav.vel_ned_mps;
             let g_body = body_from_nav * earth::gravity_ned_mps2(nav.lat_rad, nav.height_m);
-            let synthetic = (dtheta / sample.dt_s).cross(&v_body) - g_body;
+            let earth_body = body_from_nav * earth::earth_rate_ned_radps(nav.lat_rad);
+            let synthetic = (dtheta / sample.dt_s + earth_body).cross(&v_body) - g_body;
             dvel.y = synthetic.y * sample.dt_s;
             dvel.z = synthetic.z * sample.dt_s;
         }
