@@ -40,12 +40,13 @@
 //! - the odometer's scale factor a random walk of [`ODOMETER_SCALE_WALK_PER_SQRT_S`] (tyre
 //!   pressure and wear change it slowly), seen only by the odometer.
 //!
-//! Why the covariance is not propagated at every IMU sample: `Φ·P·Φᵀ` for 24 states costs
-//! about 19 000 multiply-adds, a hundred times the strapdown step. Instead each sample adds its
+//! Why the covariance is not propagated at every IMU sample: `Φ·P·Φᵀ` for 27 states costs
+//! about 39 000 multiply-adds, two hundred times the strapdown step. Instead each sample adds its
 //! `F·dt` to `A = ∫F dt` (the ten non-zero 3×3 blocks and the sensor diagonal: under a
 //! hundred additions), and once per covariance interval (by default 50 ms) and always before a
 //! measurement `Φ = I + A + A²/2` and `P ← Φ·(P + Q/2)·Φᵀ + Q/2` run, the latter with the
-//! block structure of `Φ` (the sensor errors evolve on their own), a third of the dense cost.
+//! block structure of `Φ` (the sensor errors evolve on their own), a third of the dense cost,
+//! and `Φ` itself built by blocks (`A²` needs the navigation block's products only).
 //! Over such an interval the error dynamics of a land vehicle are nearly constant, so the
 //! result differs from per-sample propagation by terms of second order in the interval
 //! (measured in the tests; the accuracy figures in docs/estimator.md are with it).
