@@ -70,6 +70,10 @@ impl Navigator {
         self.strapdown = Strapdown::new(nav);
         self.filter
             .set_covariance(self.initial_covariance(heading_sigma));
+        // The position is the fix's: a receiver bias estimated before (a re-alignment) is in it.
+        let mut sensor = *self.filter.sensor_errors();
+        sensor.gnss_position_bias_ned_m = Vector3::zeros();
+        self.filter.set_sensor_errors(sensor);
         self.phase = if heading_sigma.is_some() {
             Phase::Navigating
         } else {
