@@ -2,8 +2,9 @@
 //! the secondary filter ([`crate::navigator`]), in one of the four modes of `filter.mode`.
 //!
 //! - `fixed`, `offset`, `offset+sensitivity`: the cascade corrects every sample; the
-//!   secondary filter estimates position, velocity and attitude only (its sensor-error states
-//!   are held at zero) and takes what the primary filters do not know as extra noise.
+//!   secondary filter estimates position, velocity and attitude, with a six-axis set also
+//!   what the primary filters still miss of the gyros (see [`secondary_config`]), and takes
+//!   what the primary filters do not know as extra noise.
 //! - `joint`: no primary filter (nominal calibration); the secondary filter estimates each
 //!   axis's bias and scale factor among its own states.
 
@@ -37,15 +38,34 @@ fn cascade_mode(mode: FilterMode) -> CascadeMode {
     }
 }
 
-/// The secondary filter's configuration for `mode`: with the cascade its sensor-error states
-/// are held (the primary filters own the sensor errors), and so is the mounting.
+/// The secondary filter's configuration for `mode`. With the cascade:
+/// - the accelerometers' error states are held (the primary filters own them; released too,
+///   the secondary filter became consistent but a multipath jump once took a 45 s outage of
+///   the hard drive from 148 to 468 m, docs/decisions.md);
+/// - with a six-axis set the gyros' are estimated, as what the primary filters still miss: a
+///   prior of their in-run drift's steady sigma (none for a random walk), the drift models as
+///   configured. On the hard drive's grid it shortened the 45 s outages on every six-axis
+///   profile but two (worst 243 -> 224 m) and lets the zero-rate update at rest run;
+/// - with the paper's reduced set all are held (released, its outages grew, 1427 -> 1619 m);
+/// - the mounting is held.
 pub fn secondary_config(mut config: NavigatorConfig, mode: FilterMode) -> NavigatorConfig {
     if mode != FilterMode::Joint {
-        config.noise.gyro_bias = ErrorDrift::Fixed;
+        let residual_gyros = !config.reduced_set;
+        if residual_gyros {
+            let steady = |drift: ErrorDrift| drift.steady_sigma().unwrap_or(0.0);
+            config.initial_sensor_sigma = [
+                steady(config.noise.gyro_bias),
+                0.0,
+                steady(config.noise.gyro_scale),
+                0.0,
+            ];
+        } else {
+            config.noise.gyro_bias = ErrorDrift::Fixed;
+            config.noise.gyro_scale = ErrorDrift::Fixed;
+            config.initial_sensor_sigma = [0.0; 4];
+        }
         config.noise.accel_bias = ErrorDrift::Fixed;
-        config.noise.gyro_scale = ErrorDrift::Fixed;
         config.noise.accel_scale = ErrorDrift::Fixed;
-        config.initial_sensor_sigma = [0.0; 4];
         // The primary filters take their references in the installation's vehicle frame: a
         // mounting the secondary filter alone corrected would make the two disagree (measured
         // with it estimated here too: the worst 45 s outage of `ins-eval suite`'s hard-rest

@@ -91,3 +91,26 @@ fn the_same_drive_gives_bit_identical_results_in_every_mode() {
         assert_eq!(a.channels, b.channels, "{}", mode.name());
     }
 }
+
+/// With a six-axis set the cascade's secondary filter estimates what the primary filters
+/// still miss of the gyros, so the zero-rate update at rest runs there (issue 13.3); with the
+/// paper's reduced set its sensor states stay held.
+#[test]
+fn the_six_axis_cascade_measures_its_gyros_at_rest_and_the_reduced_set_does_not() {
+    use ins_eval::suite::{Grade, Profile};
+    for (grade, runs) in [(Grade::Mems, true), (Grade::Paper, false)] {
+        let profile = Profile {
+            grade,
+            ..Profile::hard_rest_mems6()
+        };
+        let spec = profile.spec(1, Some(60.0)).unwrap();
+        let drive = simulate(&spec).unwrap();
+        let config = &spec.config;
+        assert_eq!(config.filter().mode, FilterMode::OffsetAndSensitivity);
+        let mut estimator = ins_estimator::setup::estimator(config, config.filter().mode).unwrap();
+        ins_eval::metrics::run(&mut estimator, &drive);
+        let n = estimator.navigator().counters();
+        assert!(n.zero_velocity_updates > 0, "{grade:?}: {n:?}");
+        assert_eq!(n.zero_rate_updates > 0, runs, "{grade:?}: {n:?}");
+    }
+}
