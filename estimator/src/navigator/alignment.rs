@@ -3,7 +3,10 @@
 
 use nalgebra::{SVector, UnitQuaternion, Vector3};
 
-use super::{GnssPosition, GnssSample, MotionFix, Navigator, Phase, set_uncorrelated, wrap_pi};
+use super::{
+    GnssPosition, GnssSample, MotionFix, Navigator, Phase, heading_from_course, set_uncorrelated,
+    wrap_pi,
+};
 use crate::earth;
 use crate::eskf::{
     ACCEL_BIAS, ACCEL_SCALE, ATT, Covariance, GNSS_BIAS, GYRO_BIAS, GYRO_SCALE, MOUNT, N,
@@ -150,7 +153,7 @@ impl Navigator {
         );
         self.strapdown.set_state(new_nav);
         let mut p = *self.filter.covariance();
-        set_uncorrelated(&mut p, ATT + 2, heading_sigma * heading_sigma);
+        heading_from_course(&mut p, heading_sigma * heading_sigma);
         for i in VEL..VEL + 3 {
             let keep = p[(i, i)]
                 .max(self.config.initial_velocity_sigma_mps.powi(2))
@@ -279,6 +282,7 @@ impl Navigator {
         // The fix is the antenna's position; the lever arm is applied from here on.
         self.start_navigation(time_s, &position, vel, q, Some(heading_sigma));
         let mut p = *self.filter.covariance();
+        heading_from_course(&mut p, heading_sigma * heading_sigma);
         for i in VEL..VEL + 3 {
             let keep = p[(i, i)].max(sigma * sigma);
             set_uncorrelated(&mut p, i, keep);

@@ -31,7 +31,8 @@ use nalgebra::{Rotation3, UnitQuaternion, Vector3};
 
 use crate::chi2;
 use crate::eskf::{
-    ACCEL_BIAS, ACCEL_SCALE, Covariance, ErrorStateFilter, MOUNT, ODOMETER_SCALE, SensorErrors,
+    ACCEL_BIAS, ACCEL_SCALE, ATT, Covariance, ErrorStateFilter, MOUNT, N, ODOMETER_SCALE,
+    SensorErrors,
 };
 use crate::odometer::OdometerSample;
 use crate::standstill::{GroundVelocity, PositionTrack, StandstillDetector};
@@ -460,6 +461,29 @@ impl Navigator {
     }
 }
 
+/// The heading's covariance once it is set from the course: the body's yaw is the course plus
+/// the mounting's yaw as estimated, so its error is the course's plus the mounting's yaw still
+/// owed (`φ_D = δμ_yaw + e`, from `Ĉ_b^n = (I − [φ×])·C_b^n` and `C_v^b = (I − [δμ×])·Ĉ_v^b`):
+/// the heading row is the mounting yaw's, and its variance the mounting yaw's plus
+/// `course_variance`. With the mounting held it is `course_variance` alone. When the
+/// constraint later finds the mounting, the heading moves with it.
+fn heading_from_course(p: &mut Covariance, course_variance: f64) {
+    let (h, m) = (ATT + 2, MOUNT + 1);
+    let mount_var = p[(m, m)];
+    if mount_var <= 0.0 {
+        set_uncorrelated(p, h, course_variance);
+        return;
+    }
+    for j in 0..N {
+        if j != h {
+            let c = p[(m, j)];
+            p[(h, j)] = c;
+            p[(j, h)] = c;
+        }
+    }
+    p[(h, h)] = mount_var + course_variance;
+}
+
 /// Gives state `i` the variance `variance` and no correlation with the others.
 fn set_uncorrelated(p: &mut Covariance, i: usize, variance: f64) {
     p.row_mut(i).fill(0.0);
@@ -475,5 +499,35 @@ pub fn wrap_pi(angle: f64) -> f64 {
         wrapped + two_pi
     } else {
         wrapped
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::eskf::{GYRO_BIAS, VEL};
+
+    #[test]
+    fn a_heading_from_the_course_carries_the_mountings_yaw() {
+        let mut p = Covariance::from_diagonal_element(1e-4);
+        let (h, m) = (ATT + 2, MOUNT + 1);
+        p[(m, GYRO_BIAS)] = 2e-5;
+        p[(GYRO_BIAS, m)] = 2e-5;
+        p[(h, VEL)] = 3e-5;
+        p[(VEL, h)] = 3e-5;
+        heading_from_course(&mut p, 4e-4);
+        assert_eq!(p[(h, h)], 1e-4 + 4e-4);
+        assert_eq!(p[(h, m)], 1e-4);
+        assert_eq!(p[(m, h)], 1e-4);
+        // The mounting's correlations become the heading's; its old ones are gone.
+        assert_eq!(p[(h, GYRO_BIAS)], 2e-5);
+        assert_eq!(p[(h, VEL)], 0.0);
+        assert_eq!(p, p.transpose());
+        // With the mounting held, the course's variance alone.
+        let mut held = Covariance::from_diagonal_element(1e-4);
+        held[(m, m)] = 0.0;
+        heading_from_course(&mut held, 4e-4);
+        assert_eq!(held[(h, h)], 4e-4);
+        assert_eq!(held[(h, m)], 0.0);
     }
 }

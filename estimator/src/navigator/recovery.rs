@@ -26,7 +26,7 @@ use nalgebra::{UnitQuaternion, Vector3};
 
 use super::{
     DEGRADED_HOLD_S, GnssPosition, GnssVelocity, MAX_PLAUSIBLE_POSITION_VAR_M2,
-    MAX_PLAUSIBLE_SPEED_MPS, Navigator, Phase, set_uncorrelated, wrap_pi,
+    MAX_PLAUSIBLE_SPEED_MPS, Navigator, Phase, heading_from_course, set_uncorrelated, wrap_pi,
 };
 use crate::earth;
 use crate::eskf::{ATT, GYRO_BIAS, N, POS, SensorErrors, VEL};
@@ -414,6 +414,9 @@ impl Navigator {
         for i in GYRO_BIAS..N {
             let widened = (4.0 * p[(i, i)]).min(initial[(i, i)]).max(p[(i, i)]);
             set_uncorrelated(&mut p, i, widened);
+        }
+        if heading_reset {
+            heading_from_course(&mut p, heading_var);
         }
         self.filter.set_covariance(p);
         // The fix is taken as the truth: whatever bias of the receiver's was estimated is in
