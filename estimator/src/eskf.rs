@@ -1,7 +1,7 @@
 //! The secondary filter's error-state Kalman filter: 27 error states over position, velocity,
 //! attitude, the IMU's residual errors, the odometer's scale factor, the IMU's mounting error
-//! and the GNSS receiver's correlated position error, with the covariance propagated from a transition matrix accumulated over several IMU
-//! samples.
+//! and the GNSS receiver's correlated position error, with the covariance propagated from a
+//! transition matrix accumulated over several IMU samples.
 //!
 //! Error states (`x̂ − x` for the navigation states, `x − x̂` owed to the sensors), in this
 //! order, all resolved in NED unless said:
@@ -17,7 +17,6 @@
 //! | 18..21 | accelerometer scale-factor error still owed, FRD | 1 |
 //! | 21 | odometer scale-factor error still owed (`s_measured = (1 + k)·s_true`) | 1 |
 //! | 22..24 | mounting error still owed: pitch, yaw of the vehicle frame against the body frame (`C_v^b = (I − [δμ×])·Ĉ_v^b`, `δμ = (0, δμ_pitch, δμ_yaw)`) | rad |
-//!
 //! | 24..27 | GNSS position bias still owed, NED: the receiver's correlated error (`r̃ = r + b + w`) | m |
 //!
 //! The mounting's roll is not a state: nothing in the vehicle frame observes it (the
