@@ -1,6 +1,7 @@
 //! The robustness suite: simulated drives over a grid of profiles (sensor grade, turn-on bias
 //! size, GNSS error profile, receiver with or without velocity, start at rest or driving,
-//! with the installation's configuration or the estimator's defaults), several seeds each,
+//! with the installation's configuration or the estimator's defaults, the configuration in the
+//! joint mode, with a wheel-pulse odometer), several seeds each,
 //! and per profile the median and the worst of the figures that say whether the estimator can
 //! be trusted: aided horizontal RMS, per-outage maximum, heading RMS, position NEES, time to
 //! align, resets and frozen epochs. The worst case is the figure to improve.

@@ -154,7 +154,9 @@ misalignment, two 45 s outages, random multipath) with the six-axis MEMS IMU: se
 (the paper's set, the six-axis MEMS, the consumer MEMS of issue 12), turn-on biases of 0.1 and \
 3 times the estimator's default sigmas, GNSS errors (white, correlated, multipath; with and \
 without velocity), start at rest or driving, with the installation's configuration or the \
-estimator's defaults (what `ins-eval kfgins` does without --config); and issue 12's drive.\n\n\
+estimator's defaults (what `ins-eval kfgins` does without --config), the configuration in the \
+joint mode, a wheel-pulse odometer on the rear axle (rows `odo`: the tyre 0.5 to 3 % off); and \
+issue 12's drive.\n\n\
 Per profile, median / worst over the seeds: horizontal RMS while GNSS-aided (a fix fused \
 within 2 s), largest horizontal error in an outage, heading RMS, mean position NEES (3 is \
 consistent), time to align, filter resets, frozen epochs (a solution identical to the previous \
