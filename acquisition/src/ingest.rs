@@ -15,7 +15,7 @@ use ins_messages::{
     RAW_STATUS_AFTER_RESET, RAW_STATUS_BOARD_INFO_KNOWN, RAW_STATUS_GAP_BEFORE,
     RAW_STATUS_TIME_MAPPING_LEARNING, RAW_STATUS_TIME_MAPPING_VALID, RawImuSample,
 };
-use ins_nmea::NmeaReader;
+use ins_nmea::{NmeaError, NmeaReader, Sentence};
 use ins_wire::frame::{FLAG_ADC_OVERRUN, FLAG_CLOCK_RESYNC};
 use ins_wire::{BoardInfo, Decoder, DecoderCounters, Event, Frame, Rejection, Sample};
 
@@ -214,13 +214,7 @@ impl Ingest {
             ..
         } = self;
         nmea.push_lines(bytes, |line, result| {
-            if let Ok(sentence) = result {
-                // The terminator counts for the line's transmission time.
-                let line_len = line.len().saturating_add(2);
-                fixes.push_timed(&sentence, line_len, rx_ns, |fix, delay_ns| {
-                    state.fix(fix, delay_ns, mapping, sink);
-                });
-            }
+            state.nmea_line(fixes, line, result, rx_ns, mapping, sink);
         });
     }
 
@@ -234,16 +228,7 @@ impl Ingest {
             ..
         } = self;
         nmea.finish(|line, result| {
-            if let Ok(sentence) = result {
-                fixes.push_timed(
-                    &sentence,
-                    line.len().saturating_add(2),
-                    rx_ns,
-                    |fix, delay_ns| {
-                        state.fix(fix, delay_ns, mapping, sink);
-                    },
-                );
-            }
+            state.nmea_line(fixes, line, result, rx_ns, mapping, sink);
         });
         fixes.flush_timed(|fix, delay_ns| state.fix(fix, delay_ns, mapping, sink));
     }
@@ -511,6 +496,25 @@ impl SampleState {
         self.last_sample_host_ns = Some(rx_ns);
         self.counters.samples += 1;
         sink.raw(&raw);
+    }
+
+    /// One NMEA line read by host time `rx_ns` into the epoch assembler; the fix it completes,
+    /// if any, is published. The terminator counts for the line's transmission time.
+    fn nmea_line(
+        &mut self,
+        fixes: &mut FixAssembler,
+        line: &[u8],
+        result: Result<Sentence, NmeaError>,
+        rx_ns: u64,
+        mapping: &BoardClockMapping,
+        sink: &mut impl Sink,
+    ) {
+        if let Ok(sentence) = result {
+            let line_len = line.len().saturating_add(2);
+            fixes.push_timed(&sentence, line_len, rx_ns, |fix, delay_ns| {
+                self.fix(fix, delay_ns, mapping, sink);
+            });
+        }
     }
 
     fn fix(
