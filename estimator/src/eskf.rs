@@ -212,6 +212,12 @@ impl ErrorStateFilter {
         }
     }
 
+    /// Sets the receiver's bias estimate to zero (the position was just set to a fix, which
+    /// holds whatever bias there is); its variance is the caller's.
+    pub fn forget_gnss_bias(&mut self) {
+        self.sensor.gnss_position_bias_ned_m = Vector3::zeros();
+    }
+
     /// Whether the GNSS position bias is estimated.
     pub fn gnss_bias_active(&self) -> bool {
         self.gnss_bias_time_constant_s > 0.0

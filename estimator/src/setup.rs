@@ -78,12 +78,11 @@ pub fn odometer_config(config: &Config) -> Option<OdometerConfig> {
         ChannelRole::WheelPulse(w) => Some(OdometerConfig {
             channel_index: c.index,
             metres_per_pulse: w.metres_per_pulse,
-            count_modulus: 1_u64
-                << config
-                    .board()
-                    .adc
-                    .as_ref()
-                    .map_or(31, |adc| adc.bits.min(31)),
+            count_modulus: config
+                .board()
+                .adc
+                .as_ref()
+                .map_or(1 << 31, |adc| u64::from(adc.max_code()) + 1),
             lever_arm_body_m: Vector3::from(filter.odometer_lever_arm_body_m),
             speed_sigma_mps: filter.odometer_speed_sigma_mps,
             scale_sigma: filter.odometer_scale_sigma,

@@ -52,6 +52,13 @@ impl WhiteFraction {
         }
     }
 
+    /// A fix's sigma split into its white part and the correlated bias's steady sigma:
+    /// `(f·σ, √(1 − f²)·σ)`.
+    pub(super) fn split(&self, sigma_m: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
+        let f = self.fraction;
+        (sigma_m * f, sigma_m * (1.0 - f * f).sqrt())
+    }
+
     /// One fix's NIS per degree of freedom (clipped, so one jump does not count as many);
     /// true when the fraction changed.
     fn push(&mut self, nis_per_dof: f64) -> bool {
@@ -182,7 +189,7 @@ impl Navigator {
         let white = if self.filter.gnss_bias_active() {
             h.fixed_view_mut::<3, 3>(0, GNSS_BIAS)
                 .copy_from(&-Matrix3::identity());
-            let (white, correlated) = self.split_gnss_sigma(&sigma);
+            let (white, correlated) = self.white_fraction.split(&sigma);
             self.filter
                 .set_gnss_bias_model(self.config.gnss_position_correlation_s, correlated);
             white

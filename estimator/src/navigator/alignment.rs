@@ -74,9 +74,7 @@ impl Navigator {
         self.filter
             .set_covariance(self.initial_covariance(heading_sigma));
         // The position is the fix's: a receiver bias estimated before (a re-alignment) is in it.
-        let mut sensor = *self.filter.sensor_errors();
-        sensor.gnss_position_bias_ned_m = Vector3::zeros();
-        self.filter.set_sensor_errors(sensor);
+        self.filter.forget_gnss_bias();
         self.phase = if heading_sigma.is_some() {
             Phase::Navigating
         } else {
@@ -122,7 +120,7 @@ impl Navigator {
             .position
             .and_then(|p| p.sigma_ned_m)
             .unwrap_or_else(|| Vector3::repeat(cfg.gnss_position_sigma_m));
-        let (_, bias) = self.split_gnss_sigma(&receiver_sigma);
+        let (_, bias) = self.white_fraction.split(&receiver_sigma);
         for k in 0..3 {
             diag[GNSS_BIAS + k] = bias[k].powi(2);
         }

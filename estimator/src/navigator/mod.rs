@@ -205,11 +205,9 @@ impl Navigator {
         if config.odometer.is_none() {
             filter.freeze(ODOMETER_SCALE);
         }
-        let f = config.gnss_position_white_fraction.clamp(0.0, 1.0);
-        filter.set_gnss_bias_model(
-            config.gnss_position_correlation_s,
-            Vector3::repeat(config.gnss_position_sigma_m * (1.0 - f * f).sqrt()),
-        );
+        let white_fraction = aiding::WhiteFraction::new(config.gnss_position_white_fraction);
+        let (_, bias_sigma) = white_fraction.split(&Vector3::repeat(config.gnss_position_sigma_m));
+        filter.set_gnss_bias_model(config.gnss_position_correlation_s, bias_sigma);
         if config.reduced_set {
             // No accelerometers across the vehicle: nothing to estimate for them.
             for i in [
@@ -234,7 +232,7 @@ impl Navigator {
             gnss_queue: VecDeque::with_capacity(GNSS_QUEUE),
             // As many speeds as the horizon holds windows, and room (a window below a
             // hundredth of the horizon has its oldest speeds dropped, counted).
-            white_fraction: aiding::WhiteFraction::new(config.gnss_position_white_fraction),
+            white_fraction,
             odometer_queue: VecDeque::with_capacity(config.odometer.map_or(0, |o| {
                 ((config.fixed_delay_horizon_s / o.window_s).ceil() as usize).min(100) + 4
             })),
@@ -285,13 +283,6 @@ impl Navigator {
     pub fn set_residual_noise(&mut self, attitude_rad2_per_s: f64, velocity_m2_per_s3: f64) {
         let clean = |v: f64| if v.is_finite() && v > 0.0 { v } else { 0.0 };
         self.residual_psd = (clean(attitude_rad2_per_s), clean(velocity_m2_per_s3));
-    }
-
-    /// A fix's sigma split into its white part and the correlated bias's steady sigma
-    /// ([`NavigatorConfig::gnss_position_white_fraction`]).
-    fn split_gnss_sigma(&self, sigma_m: &Vector3<f64>) -> (Vector3<f64>, Vector3<f64>) {
-        let f = self.white_fraction.fraction;
-        (sigma_m * f, sigma_m * (1.0 - f * f).sqrt())
     }
 
     /// The vehicle-from-body rotation as estimated: the installation's, turned by the mounting

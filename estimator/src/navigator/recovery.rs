@@ -421,9 +421,7 @@ impl Navigator {
         self.filter.set_covariance(p);
         // The fix is taken as the truth: whatever bias of the receiver's was estimated is in
         // the position now (its uncertainty was widened above).
-        let mut sensor = *self.filter.sensor_errors();
-        sensor.gnss_position_bias_ned_m = Vector3::zeros();
-        self.filter.set_sensor_errors(sensor);
+        self.filter.forget_gnss_bias();
         self.apply(nav);
         self.nav_time_s = self.filter_time_s.unwrap_or(time_s);
         self.gnss_rejected_since_s = None;
