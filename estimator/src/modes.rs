@@ -144,11 +144,24 @@ impl Estimator {
         self.odometer.as_ref().map(|o| o.config().channel_index)
     }
 
-    /// The wheel-pulse count (the channel's code) of the sample at `time_s`; give it before
-    /// the sample. Ignored without an odometer.
-    pub fn push_wheel_count(&mut self, time_s: f64, count: u64) {
-        if let Some(sample) = self.odometer.as_mut().and_then(|o| o.push(time_s, count)) {
-            self.navigator.push_odometer(sample);
+    /// The wheel-pulse count of the sample at `time_s` from its channel codes: the odometer
+    /// channel's code, unless it is missing, negative or flagged in `invalid_code_mask` (bit
+    /// i: channel i; the odometer restarts after such a gap). Give it before the sample.
+    /// Ignored without an odometer.
+    pub fn push_wheel_codes(&mut self, time_s: f64, codes: &[i32], invalid_code_mask: u16) {
+        let Some(odometer) = self.odometer.as_mut() else {
+            return;
+        };
+        let index = odometer.config().channel_index;
+        let valid = u32::try_from(index)
+            .ok()
+            .and_then(|i| 1_u16.checked_shl(i))
+            .is_some_and(|bit| invalid_code_mask & bit == 0);
+        let count = codes.get(index).and_then(|&c| u64::try_from(c).ok());
+        if let Some(count) = count.filter(|_| valid) {
+            if let Some(sample) = odometer.push(time_s, count) {
+                self.navigator.push_odometer(sample);
+            }
         }
     }
 

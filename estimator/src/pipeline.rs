@@ -296,15 +296,9 @@ impl EstimatorPipeline {
             self.give_navigator(fix);
         }
         let n = usize::from(raw.channel_count).min(MAX_CHANNELS);
-        if let Some(index) = self.estimator.odometer_channel() {
-            // An invalid code (or a missing channel) leaves a gap the odometer restarts after.
-            let count = (index < n && raw.invalid_code_mask & (1 << index) == 0)
-                .then(|| raw.codes.get(index).and_then(|&c| u64::try_from(c).ok()))
-                .flatten();
-            if let Some(count) = count {
-                self.estimator.push_wheel_count(time_s, count);
-            }
-        }
+        let codes = raw.codes.get(..n).unwrap_or(&[]);
+        self.estimator
+            .push_wheel_codes(time_s, codes, raw.invalid_code_mask);
         let volts = raw.volts.get(..n).unwrap_or(&[]);
         if !self
             .estimator

@@ -314,12 +314,7 @@ pub fn replay(
         drive,
         |estimator, k| {
             let sample = &drive.imu[k];
-            if let Some(index) = estimator.odometer_channel() {
-                let count = drive.codes[k].get(index).map(|&c| u64::try_from(c));
-                if let Some(Ok(count)) = count {
-                    estimator.push_wheel_count(sample.time_s, count);
-                }
-            }
+            estimator.push_wheel_codes(sample.time_s, &drive.codes[k], 0);
             estimator.push_sample(sample.time_s, &drive.volts[k], None, sample.saturated_mask);
         },
         each,
